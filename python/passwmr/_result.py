@@ -1,0 +1,41 @@
+"""The outcome of a batch run: a summary per robot, a switch log, and optional trajectories."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pandas as pd
+
+SUMMARY_OUTPUTS = (
+    "x", "y", "theta", "v", "w", "sigma", "phi", "kappa_v", "n_switch", "n_switch_inside",
+    "t_last_switch", "t_enter", "c_m", "kappa_max", "phi_decreasing", "premise_all", "ratio_min",
+    "status",
+)  # fmt: skip
+SWITCH_COLUMNS = (
+    "robot", "i", "k", "t", "sigma", "x", "y", "phi", "kappa_v", "dist", "ratio", "premise",
+)  # fmt: skip
+TRAJECTORY_COLUMNS = (
+    "robot", "k", "t", "x", "y", "theta", "v", "w", "sigma", "phi", "kappa_v",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Result:
+    """What `simulate` reports; see docs/semantics.md for every column."""
+
+    summary: pd.DataFrame
+    switches: pd.DataFrame
+    trajectory: pd.DataFrame | None = None
+
+
+def build(inputs: dict, outputs: dict, switches: dict, trajectory: dict | None) -> Result:
+    """Assemble a Result from column dictionaries (input columns, then outputs; c_m as used)."""
+    summary = {k: v for k, v in inputs.items() if k != "c_m"}
+    summary.update({k: outputs[k] for k in SUMMARY_OUTPUTS})
+    frame = pd.DataFrame(summary)
+    traj = None if trajectory is None else pd.DataFrame({k: trajectory[k] for k in TRAJECTORY_COLUMNS})
+    return Result(
+        summary=frame,
+        switches=pd.DataFrame({k: switches[k] for k in SWITCH_COLUMNS}),
+        trajectory=traj,
+    )

@@ -1,0 +1,87 @@
+"""The `robots` table: its columns, their defaults, and the conversion to float64 columns.
+
+Both the Rust core and the reference integrator take the same dictionary of equal-length
+float64 arrays that `to_columns` builds; what the values must satisfy is checked by the core.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from .errors import InvalidInputError
+
+REQUIRED = ("x0", "y0", "theta0")
+
+# Defaults of the optional columns (the issue's contract); c_m = NaN means "use the bound (15)".
+DEFAULTS: dict[str, float] = {
+    "v0": 0.0,
+    "w0": 0.0,
+    "sigma0": 1.0,
+    "m": 1.0,
+    "inertia": 1.0,
+    "d": 0.0,
+    "b": 1.0,
+    "k_v": 1.0,
+    "b_w": 1.0,
+    "k_w": 1.0,
+    "theta1": 0.0,
+    "theta2": math.pi / 2,
+    "delta_o": 0.1,
+    "delta_m": 0.01,
+    "tau_d": 0.0,
+    "c_m": math.nan,
+    "x_d": 0.0,
+    "y_d": 0.0,
+}
+
+COLUMNS: tuple[str, ...] = REQUIRED + tuple(DEFAULTS)
+
+
+def to_columns(robots) -> dict[str, np.ndarray]:
+    """Every column of COLUMNS as a contiguous float64 array of one common length."""
+    if hasattr(robots, "to_dict") and hasattr(robots, "columns"):  # a pandas DataFrame
+        items = {str(c): robots[c].to_numpy() for c in robots.columns}
+    elif isinstance(robots, Mapping):
+        items = {str(k): v for k, v in robots.items()}
+    else:
+        raise InvalidInputError(
+            f"robots: expected a DataFrame or a mapping of column to values, got {type(robots).__name__}"
+        )
+    unknown = sorted(set(items) - set(COLUMNS))
+    if unknown:
+        raise InvalidInputError(
+            f"robots: unknown column {unknown[0]!r}; the columns are {', '.join(COLUMNS)}"
+        )
+    missing = [c for c in REQUIRED if c not in items]
+    if missing:
+        raise InvalidInputError(f"robots: required column {missing[0]!r} is missing")
+
+    arrays: dict[str, np.ndarray] = {}
+    for name, value in items.items():
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(f"{name}: not numeric ({exc})") from None
+        if arr.ndim > 1:
+            raise InvalidInputError(f"{name}: expected a scalar or a 1-D array, got shape {arr.shape}")
+        arrays[name] = arr
+
+    lengths = {name: arr.shape[0] for name, arr in arrays.items() if arr.ndim == 1}
+    n = max(lengths.values(), default=1)
+    for name, length in lengths.items():
+        if length != n:
+            longest = max(lengths, key=lengths.get)
+            raise InvalidInputError(
+                f"{name}: has {length} values but {longest} has {n}; arrays must have one length"
+            )
+    if n == 0:
+        raise InvalidInputError("robots: no robots (every array is empty)")
+
+    columns = {}
+    for name in COLUMNS:
+        value = arrays.get(name, DEFAULTS.get(name))
+        columns[name] = np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)))
+    return columns
