@@ -1,0 +1,34 @@
+"""`simulate`: many closed-loop robots through the Rust core."""
+
+from __future__ import annotations
+
+from . import _core
+from ._result import Result, build
+from ._robots import to_columns
+
+
+def simulate(
+    robots,
+    *,
+    dt: float = 1e-3,
+    t_end: float = 30.0,
+    supervisor: str = "theorem",
+    decouple: bool = True,
+    log_switches: int = 64,
+    record_every: int | None = None,
+    threads: int | None = None,
+) -> Result:
+    """Integrate every robot of `robots` under the control law (6) and the chosen supervisor.
+
+    `robots` is a DataFrame, or a mapping of column to a scalar or a 1-D array (scalars
+    broadcast); see `passwmr.COLUMNS` and `passwmr.DEFAULTS`. `supervisor` is "theorem"
+    (conditions 1)-3) of Theorem 1 plus the dwell tau_d) or "dwell" (condition 3) and the dwell,
+    as in the paper's simulations). `threads=None` uses every core; the results do not depend
+    on it. docs/semantics.md defines every output column.
+    """
+    columns = to_columns(robots)
+    summary, switches, trajectory = _core.simulate(
+        columns, float(dt), float(t_end), str(supervisor), bool(decouple),
+        int(log_switches), record_every, threads,
+    )  # fmt: skip
+    return build(columns, summary, switches, trajectory)

@@ -1,0 +1,25 @@
+//! The one error type of the core; the binding turns it into Python exceptions in one place.
+
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// A per-robot input column holds a value the model cannot take.
+    #[error("{field}[{robot}] = {value}: {reason}")]
+    InvalidValue {
+        field: &'static str,
+        robot: usize,
+        value: f64,
+        reason: String,
+    },
+    /// A run-wide setting (dt, t_end, supervisor, ...) is out of range.
+    #[error("{name} = {value}: {reason}")]
+    InvalidSetting {
+        name: &'static str,
+        value: String,
+        reason: String,
+    },
+    /// The batch was cancelled (Ctrl-C) before it finished.
+    #[error("the run was interrupted")]
+    Interrupted,
+}

@@ -1,0 +1,20 @@
+//! Closed-loop simulation of D. J. Lee's passivity-based switching controller for the posture
+//! stabilization of a wheeled mobile robot: plant (1)-(2), control law (6), the supervisor of
+//! Theorem 1, fixed-step RK4, and a batch runner over many robots. No Python here.
+
+pub mod batch;
+pub mod bounds;
+pub mod control;
+pub mod error;
+pub mod integrator;
+pub mod model;
+pub mod params;
+pub mod potential;
+pub mod run;
+pub mod supervisor;
+
+pub use batch::run_batch;
+pub use error::Error;
+pub use params::{COLUMNS, Robot, Settings, robots_from_columns};
+pub use run::{Outcome, RobotRun, Sample, Status, SwitchRecord, run_robot};
+pub use supervisor::SupervisorKind;

@@ -1,0 +1,324 @@
+//! passwmr._core: numpy columns in, numpy columns out. Inputs are extracted and validated while
+//! attached to the interpreter; the batch then runs detached (see interrupt.rs).
+
+mod errors;
+mod interrupt;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use numpy::{IntoPyArray, PyReadonlyArray1};
+use passwmr_core::{
+    COLUMNS, Error, Robot, RobotRun, Settings, SupervisorKind, robots_from_columns, run_batch,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use errors::to_pyerr;
+use interrupt::detach_interruptible;
+
+/// Set in a forked child: rayon's global pool did not survive the fork, so runs there build
+/// a pool of their own.
+static FORKED: AtomicBool = AtomicBool::new(false);
+
+fn setting_error(name: &'static str, value: i64, reason: &str) -> Error {
+    Error::InvalidSetting {
+        name,
+        value: value.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+fn non_negative(name: &'static str, value: i64) -> Result<usize, Error> {
+    usize::try_from(value).map_err(|_| setting_error(name, value, "must be >= 0"))
+}
+
+fn positive(name: &'static str, value: Option<i64>) -> Result<Option<usize>, Error> {
+    match value {
+        Some(v) if v < 1 => Err(setting_error(name, v, "must be >= 1 (or None)")),
+        Some(v) => Ok(Some(v as usize)),
+        None => Ok(None),
+    }
+}
+
+/// The run-wide settings, and the thread count (None: all cores).
+#[allow(clippy::too_many_arguments)]
+fn parse_settings(
+    dt: f64,
+    t_end: f64,
+    supervisor: &str,
+    decouple: bool,
+    log_switches: i64,
+    record_every: Option<i64>,
+    threads: Option<i64>,
+) -> Result<(Settings, Option<usize>), Error> {
+    let kind = SupervisorKind::parse(supervisor).ok_or_else(|| Error::InvalidSetting {
+        name: "supervisor",
+        value: format!("{supervisor:?}"),
+        reason: "expected \"theorem\" or \"dwell\"".into(),
+    })?;
+    let settings = Settings {
+        dt,
+        t_end,
+        supervisor: kind,
+        decouple,
+        log_switches: non_negative("log_switches", log_switches)?,
+        record_every: positive("record_every", record_every)?,
+    };
+    let mut threads = positive("threads", threads)?;
+    if threads.is_none() && FORKED.load(Ordering::Relaxed) {
+        threads = std::thread::available_parallelism().ok().map(usize::from);
+    }
+    Ok((settings, threads))
+}
+
+/// Borrow the columns of COLUMNS from the dict built by passwmr._robots.to_columns.
+fn extract_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonlyArray1<'py, f64>>> {
+    COLUMNS
+        .iter()
+        .map(|name| {
+            let item = columns.get_item(name)?.ok_or_else(|| {
+                pyo3::exceptions::PyKeyError::new_err(format!("column {name:?} missing"))
+            })?;
+            item.extract::<PyReadonlyArray1<'py, f64>>()
+        })
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn prepare(
+    py: Python<'_>,
+    columns: &Bound<'_, PyDict>,
+    dt: f64,
+    t_end: f64,
+    supervisor: &str,
+    decouple: bool,
+    log_switches: i64,
+    record_every: Option<i64>,
+    threads: Option<i64>,
+) -> PyResult<(Vec<Robot>, Settings, Option<usize>)> {
+    let arrays = extract_columns(columns)?;
+    let slices = arrays
+        .iter()
+        .map(|a| a.as_slice().map_err(PyErr::from))
+        .collect::<PyResult<Vec<&[f64]>>>()?;
+    let checked = parse_settings(
+        dt,
+        t_end,
+        supervisor,
+        decouple,
+        log_switches,
+        record_every,
+        threads,
+    )
+    .and_then(|(settings, threads)| {
+        robots_from_columns(&slices, &settings).map(|robots| (robots, settings, threads))
+    });
+    checked.map_err(|e| to_pyerr(py, e))
+}
+
+/// Check the robots' columns and the settings as simulate would, raising InvalidInputError.
+#[pyfunction]
+#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads))]
+#[allow(clippy::too_many_arguments)]
+fn validate(
+    py: Python<'_>,
+    columns: &Bound<'_, PyDict>,
+    dt: f64,
+    t_end: f64,
+    supervisor: &str,
+    log_switches: i64,
+    record_every: Option<i64>,
+    threads: Option<i64>,
+) -> PyResult<()> {
+    prepare(
+        py,
+        columns,
+        dt,
+        t_end,
+        supervisor,
+        true,
+        log_switches,
+        record_every,
+        threads,
+    )
+    .map(|_| ())
+}
+
+/// (summary, switches, trajectory) column dictionaries.
+type Tables<'py> = (
+    Bound<'py, PyDict>,
+    Bound<'py, PyDict>,
+    Option<Bound<'py, PyDict>>,
+);
+
+/// Run the batch; returns (summary, switches, trajectory or None) as dicts of numpy arrays.
+#[pyfunction]
+#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    columns: &Bound<'py, PyDict>,
+    dt: f64,
+    t_end: f64,
+    supervisor: &str,
+    decouple: bool,
+    log_switches: i64,
+    record_every: Option<i64>,
+    threads: Option<i64>,
+) -> PyResult<Tables<'py>> {
+    let (robots, settings, threads) = prepare(
+        py,
+        columns,
+        dt,
+        t_end,
+        supervisor,
+        decouple,
+        log_switches,
+        record_every,
+        threads,
+    )?;
+    let runs = detach_interruptible(py, |cancel| run_batch(&robots, &settings, threads, cancel))?
+        .map_err(|e| to_pyerr(py, e))?;
+    let trajectory = match settings.record_every {
+        Some(_) => Some(trajectory_columns(py, &runs)?),
+        None => None,
+    };
+    Ok((
+        summary_columns(py, &runs)?,
+        switch_columns(py, &runs)?,
+        trajectory,
+    ))
+}
+
+/// Gather one field of every item into a numpy array (a move into numpy, no copy).
+macro_rules! column {
+    ($dict:ident, $py:ident, $name:literal, $iter:expr) => {
+        $dict.set_item($name, $iter.collect::<Vec<_>>().into_pyarray($py))?
+    };
+}
+
+fn summary_columns<'py>(py: Python<'py>, runs: &[RobotRun]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let o = || runs.iter().map(|r| &r.outcome);
+    for (j, name) in ["x", "y", "theta", "v", "w"].iter().enumerate() {
+        d.set_item(
+            name,
+            o().map(|o| o.state[j])
+                .collect::<Vec<f64>>()
+                .into_pyarray(py),
+        )?;
+    }
+    column!(d, py, "sigma", o().map(|o| i64::from(o.sigma)));
+    column!(d, py, "phi", o().map(|o| o.phi));
+    column!(d, py, "kappa_v", o().map(|o| o.kappa_v));
+    column!(d, py, "n_switch", o().map(|o| o.n_switch as i64));
+    column!(
+        d,
+        py,
+        "n_switch_inside",
+        o().map(|o| o.n_switch_inside as i64)
+    );
+    column!(d, py, "t_last_switch", o().map(|o| o.t_last_switch));
+    column!(d, py, "t_enter", o().map(|o| o.t_enter));
+    column!(d, py, "c_m", o().map(|o| o.c_m));
+    column!(d, py, "kappa_max", o().map(|o| o.kappa_max));
+    column!(d, py, "phi_decreasing", o().map(|o| o.phi_decreasing));
+    column!(d, py, "premise_all", o().map(|o| o.premise_all));
+    column!(d, py, "ratio_min", o().map(|o| o.ratio_min));
+    d.set_item("status", o().map(|o| o.status.as_str()).collect::<Vec<_>>())?;
+    Ok(d)
+}
+
+fn switch_columns<'py>(py: Python<'py>, runs: &[RobotRun]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let e = || {
+        runs.iter()
+            .enumerate()
+            .flat_map(|(robot, r)| r.switches.iter().map(move |s| (robot, s)))
+    };
+    column!(d, py, "robot", e().map(|(robot, _)| robot as i64));
+    column!(d, py, "i", e().map(|(_, s)| s.i as i64));
+    column!(d, py, "k", e().map(|(_, s)| s.k as i64));
+    column!(d, py, "t", e().map(|(_, s)| s.t));
+    column!(d, py, "sigma", e().map(|(_, s)| i64::from(s.sigma)));
+    column!(d, py, "x", e().map(|(_, s)| s.x));
+    column!(d, py, "y", e().map(|(_, s)| s.y));
+    column!(d, py, "phi", e().map(|(_, s)| s.phi));
+    column!(d, py, "kappa_v", e().map(|(_, s)| s.kappa_v));
+    column!(d, py, "dist", e().map(|(_, s)| s.dist));
+    column!(d, py, "ratio", e().map(|(_, s)| s.ratio));
+    column!(d, py, "premise", e().map(|(_, s)| s.premise));
+    Ok(d)
+}
+
+fn trajectory_columns<'py>(py: Python<'py>, runs: &[RobotRun]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let p = || {
+        runs.iter()
+            .enumerate()
+            .flat_map(|(robot, r)| r.trajectory.iter().map(move |s| (robot, s)))
+    };
+    column!(d, py, "robot", p().map(|(robot, _)| robot as i64));
+    column!(d, py, "k", p().map(|(_, s)| s.k as i64));
+    column!(d, py, "t", p().map(|(_, s)| s.t));
+    for (j, name) in ["x", "y", "theta", "v", "w"].iter().enumerate() {
+        d.set_item(
+            name,
+            p().map(|(_, s)| s.state[j])
+                .collect::<Vec<f64>>()
+                .into_pyarray(py),
+        )?;
+    }
+    column!(d, py, "sigma", p().map(|(_, s)| i64::from(s.sigma)));
+    column!(d, py, "phi", p().map(|(_, s)| s.phi));
+    column!(d, py, "kappa_v", p().map(|(_, s)| s.kappa_v));
+    Ok(d)
+}
+
+/// The bound (15) on c_m, elementwise over equal-length arrays (passwmr.cm_bound broadcasts).
+#[pyfunction]
+fn cm_bound<'py>(
+    py: Python<'py>,
+    k_v: PyReadonlyArray1<'py, f64>,
+    theta1: PyReadonlyArray1<'py, f64>,
+    theta2: PyReadonlyArray1<'py, f64>,
+    delta_o: PyReadonlyArray1<'py, f64>,
+    delta_m: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    let arrays = [&k_v, &theta1, &theta2, &delta_o, &delta_m].map(|a| a.as_array());
+    let n = arrays[0].len();
+    if arrays.iter().any(|a| a.len() != n) {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "cm_bound: the arrays must have one length",
+        ));
+    }
+    let out: Vec<f64> = (0..n)
+        .map(|i| {
+            passwmr_core::bounds::cm_bound(
+                arrays[0][i],
+                arrays[1][i],
+                arrays[2][i],
+                arrays[3][i],
+                arrays[4][i],
+            )
+        })
+        .collect();
+    Ok(out.into_pyarray(py))
+}
+
+/// Called by os.register_at_fork in the child process.
+#[pyfunction]
+fn _after_fork() {
+    FORKED.store(true, Ordering::Relaxed);
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(validate, m)?)?;
+    m.add_function(wrap_pyfunction!(cm_bound, m)?)?;
+    m.add_function(wrap_pyfunction!(_after_fork, m)?)?;
+    m.add("COLUMNS", COLUMNS.to_vec())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
