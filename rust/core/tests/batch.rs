@@ -1,0 +1,87 @@
+//! The batch: bit-identical results whatever the thread count, cancellation, and the
+//! measured claims of Theorem 1 on random robots.
+
+mod common;
+
+use std::sync::atomic::AtomicBool;
+
+use passwmr_core::{Error, Robot, Settings, SupervisorKind, run_batch};
+
+fn random_robots(n: usize, settings: &Settings) -> Vec<Robot> {
+    let mut stream = common::Stream(11);
+    let rows: Vec<Vec<(&str, f64)>> = (0..n)
+        .map(|_| {
+            vec![
+                ("x0", stream.uniform(-2.0, 2.0)),
+                ("y0", stream.uniform(-2.0, 2.0)),
+                ("theta0", stream.uniform(-3.1, 3.1)),
+                ("b", stream.uniform(0.5, 3.0)),
+                ("theta2", stream.uniform(0.6, 1.5)),
+                ("d", stream.uniform(0.0, 0.3)),
+                ("tau_d", stream.uniform(0.0, 1.0)),
+            ]
+        })
+        .collect();
+    let refs: Vec<&[(&str, f64)]> = rows.iter().map(Vec::as_slice).collect();
+    common::robots(&refs, settings).unwrap()
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let settings = common::settings(SupervisorKind::Theorem, 2e-3, 20.0);
+    let robots = random_robots(64, &settings);
+    let cancel = AtomicBool::new(false);
+    let one = run_batch(&robots, &settings, Some(1), &cancel).unwrap();
+    let three = run_batch(&robots, &settings, Some(3), &cancel).unwrap();
+    let global = run_batch(&robots, &settings, None, &cancel).unwrap();
+    // Debug prints every float's shortest round-trip form (NaN included, which == would not
+    // equate), so equal strings mean bit-identical results.
+    let bits = |runs: &[passwmr_core::RobotRun]| format!("{runs:?}");
+    assert_eq!(bits(&one), bits(&three));
+    assert_eq!(bits(&one), bits(&global));
+}
+
+#[test]
+fn a_raised_cancel_flag_interrupts_the_batch() {
+    let settings = common::settings(SupervisorKind::Theorem, 1e-3, 30.0);
+    let robots = random_robots(4, &settings);
+    let cancel = AtomicBool::new(true);
+    assert_eq!(
+        run_batch(&robots, &settings, Some(1), &cancel),
+        Err(Error::Interrupted)
+    );
+}
+
+#[test]
+fn theorem_supervisor_keeps_the_claims_of_theorem_1() {
+    // Random robots with well-separated submanifolds: every switch has its premise, phi_v
+    // falls from switch to switch outside L, and at most one switch happens inside.
+    let settings = common::settings(SupervisorKind::Theorem, 2e-3, 60.0);
+    let robots = random_robots(48, &settings);
+    let runs = run_batch(&robots, &settings, None, &AtomicBool::new(false)).unwrap();
+    for (i, run) in runs.iter().enumerate() {
+        let o = &run.outcome;
+        assert!(o.premise_all, "robot {i}");
+        assert!(o.phi_decreasing, "robot {i}: {:?}", run.switches);
+        assert!(o.n_switch_inside <= 1, "robot {i}");
+        assert!(
+            o.ratio_min.is_nan() || o.ratio_min >= o.c_m,
+            "robot {i}: (13) {o:?}"
+        );
+        for pair in run.switches.windows(2) {
+            assert_ne!(pair[0].sigma, pair[1].sigma);
+            assert!(pair[1].k - pair[0].k >= (robots[i].tau_d / settings.dt).round() as u64);
+        }
+    }
+}
+
+#[test]
+fn dwell_supervisor_switches_every_n_d_steps_outside_the_level_set() {
+    let settings = common::settings(SupervisorKind::Dwell, 1e-3, 3.0);
+    let robots =
+        common::robots(&[&[("x0", 30.0), ("y0", 20.0), ("tau_d", 0.25)]], &settings).unwrap();
+    let run = &run_batch(&robots, &settings, None, &AtomicBool::new(false)).unwrap()[0];
+    let steps: Vec<u64> = run.switches.iter().map(|s| s.k).collect();
+    assert_eq!(steps, (1..=12).map(|j| 250 * j).collect::<Vec<_>>());
+    assert_eq!(run.outcome.n_switch, 12);
+}

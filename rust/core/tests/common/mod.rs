@@ -1,0 +1,87 @@
+//! Shared helpers of the integration tests: robots built through the public column API.
+
+#![allow(dead_code)]
+
+use passwmr_core::{COLUMNS, Robot, Settings, SupervisorKind, robots_from_columns};
+
+/// The default value of every column (as in passwmr._robots.DEFAULTS), x0 = y0 = theta0 = 0.
+pub fn defaults() -> Vec<(&'static str, f64)> {
+    let values = [
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        1.0,
+        1.0,
+        0.0,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        0.0,
+        std::f64::consts::FRAC_PI_2,
+        0.1,
+        0.01,
+        0.0,
+        f64::NAN,
+        0.0,
+        0.0,
+    ];
+    COLUMNS.iter().copied().zip(values).collect()
+}
+
+pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
+    Settings {
+        dt,
+        t_end,
+        supervisor,
+        decouple: true,
+        log_switches: 1000,
+        record_every: None,
+    }
+}
+
+/// Robots from per-robot overrides of the defaults.
+pub fn robots(
+    overrides: &[&[(&str, f64)]],
+    settings: &Settings,
+) -> Result<Vec<Robot>, passwmr_core::Error> {
+    let columns: Vec<Vec<f64>> = defaults()
+        .iter()
+        .map(|(name, default)| {
+            overrides
+                .iter()
+                .map(|o| {
+                    o.iter()
+                        .find(|(n, _)| n == name)
+                        .map_or(*default, |(_, v)| *v)
+                })
+                .collect()
+        })
+        .collect();
+    let slices: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
+    robots_from_columns(&slices, settings)
+}
+
+pub fn robot(overrides: &[(&str, f64)], settings: &Settings) -> Robot {
+    robots(&[overrides], settings).expect("valid robot")[0]
+}
+
+/// A deterministic pseudo-random stream in [0, 1) (SplitMix64), so tests need no crate.
+pub struct Stream(pub u64);
+
+impl Stream {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn uniform(&mut self, low: f64, high: f64) -> f64 {
+        low + (high - low) * self.next()
+    }
+}
