@@ -1,0 +1,1 @@
+"""Subcommands of the `passwmr` command line, one module each (see passwmr.cli)."""

@@ -1,0 +1,44 @@
+"""`passwmr demo`: a few hundred random robots under both supervisors, summarized."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .._simulate import simulate
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("demo", help="simulate a few hundred random robots and print a summary")
+    p.add_argument("--robots", type=int, default=400, help="number of robots (default 400)")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--t-end", type=float, default=30.0)
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    rng = np.random.default_rng(args.seed)
+    n = args.robots
+    radius, bearing = rng.uniform(0.5, 3.0, n), rng.uniform(-np.pi, np.pi, n)
+    robots = {
+        "x0": radius * np.cos(bearing),
+        "y0": radius * np.sin(bearing),
+        "theta0": rng.uniform(-np.pi, np.pi, n),
+        "b": rng.uniform(0.5, 5.0, n),
+        "theta2": rng.uniform(0.3, 1.5, n),
+        "tau_d": rng.choice([0.5, 1.0, 2.0], n),
+    }
+    print(f"{n} robots, dt = 1e-3, t_end = {args.t_end} s, random b, theta2, tau_d and initial conditions")
+    for supervisor in ("theorem", "dwell"):
+        start = time.perf_counter()
+        s = simulate(robots, t_end=args.t_end, supervisor=supervisor, log_switches=0).summary
+        seconds = time.perf_counter() - start
+        entered = s["t_enter"].notna()
+        print(
+            f"  {supervisor:8s} entered L: {entered.mean():6.1%}   switches median {s['n_switch'].median():5.0f}"
+            f" (max {s['n_switch'].max()})   t_enter median {s.loc[entered, 't_enter'].median():6.2f} s"
+            f"   premise_all {s['premise_all'].mean():6.1%}   phi decreasing {s['phi_decreasing'].mean():6.1%}"
+            f"   <=1 switch inside {(s['n_switch_inside'] <= 1).mean():6.1%}   [{seconds:.2f} s]"
+        )
+    return 0
