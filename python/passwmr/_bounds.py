@@ -13,7 +13,8 @@ def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
     NaN where delta_m > alpha delta_o (the strip is wider than the level set); a scalar for
     scalar input.
     """
-    args = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (k_v, theta1, theta2, delta_o, delta_m)))
+    values = (k_v, theta1, theta2, delta_o, delta_m)
+    args = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in values))
     shape = args[0].shape
     flat = [np.ascontiguousarray(a.ravel()) for a in args]
     out = _core.cm_bound(*flat).reshape(shape)

@@ -35,10 +35,13 @@ def run(args) -> int:
         s = simulate(robots, t_end=args.t_end, supervisor=supervisor, log_switches=0).summary
         seconds = time.perf_counter() - start
         entered = s["t_enter"].notna()
+        switches = s["n_switch"]
         print(
-            f"  {supervisor:8s} entered L: {entered.mean():6.1%}   switches median {s['n_switch'].median():5.0f}"
-            f" (max {s['n_switch'].max()})   t_enter median {s.loc[entered, 't_enter'].median():6.2f} s"
-            f"   premise_all {s['premise_all'].mean():6.1%}   phi decreasing {s['phi_decreasing'].mean():6.1%}"
+            f"  {supervisor:8s} entered L: {entered.mean():6.1%}"
+            f"   switches median {switches.median():5.0f} (max {switches.max()})"
+            f"   t_enter median {s.loc[entered, 't_enter'].median():6.2f} s"
+            f"   premise_all {s['premise_all'].mean():6.1%}"
+            f"   phi decreasing {s['phi_decreasing'].mean():6.1%}"
             f"   <=1 switch inside {(s['n_switch_inside'] <= 1).mean():6.1%}   [{seconds:.2f} s]"
         )
     return 0
