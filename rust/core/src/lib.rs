@@ -12,6 +12,7 @@ pub mod params;
 pub mod potential;
 pub mod run;
 pub mod supervisor;
+pub mod team;
 
 pub use batch::run_batch;
 pub use error::Error;

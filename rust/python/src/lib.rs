@@ -3,6 +3,7 @@
 
 mod errors;
 mod interrupt;
+mod team;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -318,6 +319,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(cm_bound, m)?)?;
     m.add_function(wrap_pyfunction!(_after_fork, m)?)?;
+    team::register(m)?;
     m.add("COLUMNS", COLUMNS.to_vec())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
