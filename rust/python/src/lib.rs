@@ -43,7 +43,7 @@ fn positive(name: &'static str, value: Option<i64>) -> Result<Option<usize>, Err
 
 /// The run-wide settings, and the thread count (None: all cores).
 #[allow(clippy::too_many_arguments)]
-fn parse_settings(
+pub(crate) fn parse_settings(
     dt: f64,
     t_end: f64,
     supervisor: &str,
