@@ -1,0 +1,61 @@
+"""Bound columns: Theorem 1's hypotheses and claims, as measured for each robot.
+
+`simulate` already reports c_m (as used), kappa_max (condition 1), phi_decreasing and premise_all
+(docs/semantics.md). This adds, per robot:
+
+- cm_bound: the bound (15) alpha [sin(psi_o - dpsi) - sin(dpsi)] for the robot's geometry (NaN if
+  delta_m > alpha delta_o), whatever c_m was used;
+- level_radius: alpha delta_o, the radius of the level set L = {phi_v <= delta_o^2} (Fig. 3);
+- decoupled: the decoupling term of (6) was on, or d = 0 so that there is nothing to decouple;
+- hypothesis_ok: Theorem 1 applies to the robot: c_m > 0, c_m delta_o >= factor * delta_m (the
+  paper's "c_m delta_o >> delta_m", with `factor` from the spec, default 10), and decoupled (the
+  energy argument (10)-(14) needs (8)-(9) decoupled; Sec. III's last paragraph). A c_m the spec
+  sets explicitly is taken as given: that (13) holds for it is the user's claim, measured by
+  ratio_min_over_c_m;
+- the claims: entered (final phi_v <= delta_o^2), at_most_one_inside (n_switch_inside <= 1), and
+  settled (entered, sigma = 1 and |theta - theta1| <= theta_tol at t_end: theta -> theta_d);
+- ratio_min_over_c_m: the smallest dist(p, M_new)/sqrt(phi_v) at a switch outside L, over c_m;
+  >= 1 means (13) held at every such switch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .._bounds import cm_bound
+
+BOUND_COLUMNS = (
+    "cm_bound", "level_radius", "decoupled", "hypothesis_ok", "entered", "at_most_one_inside", "settled",
+    "ratio_min_over_c_m",
+)  # fmt: skip
+
+# The claims of Theorem 1 that summarize counts violations of, with the phrase for a violation.
+CLAIMS = {
+    "entered": "not in L at t_end",
+    "at_most_one_inside": "more than one switch inside L",
+    "phi_decreasing": "phi_v not decreasing at switches outside L",
+}
+
+
+def bound_columns(summary: pd.DataFrame, decouple: np.ndarray, factor: float, theta_tol: float) -> dict:
+    """The BOUND_COLUMNS for a summary of `simulate` (with `decouple` per robot)."""
+    s = {k: summary[k].to_numpy() for k in summary.columns}
+    alpha = np.sqrt(2.0 / s["k_v"])
+    c_m = s["c_m"]
+    with np.errstate(invalid="ignore"):
+        decoupled = np.asarray(decouple, dtype=bool) | (s["d"] == 0.0)
+        hypothesis_ok = (c_m > 0) & (c_m * s["delta_o"] >= factor * s["delta_m"]) & decoupled
+        entered = s["phi"] <= s["delta_o"] ** 2
+        settled = entered & (s["sigma"] == 1) & (np.abs(s["theta"] - s["theta1"]) <= theta_tol)
+        ratio = s["ratio_min"] / c_m
+    return {
+        "cm_bound": np.asarray(cm_bound(s["k_v"], s["theta1"], s["theta2"], s["delta_o"], s["delta_m"])),
+        "level_radius": alpha * s["delta_o"],
+        "decoupled": decoupled,
+        "hypothesis_ok": hypothesis_ok,
+        "entered": entered,
+        "at_most_one_inside": s["n_switch_inside"] <= 1,
+        "settled": settled,
+        "ratio_min_over_c_m": ratio,
+    }

@@ -1,0 +1,191 @@
+"""Run a sweep in chunks into a directory, resumably.
+
+`run(spec, out)`:
+1. refuses a directory that holds a different sweep, naming every key that differs (or a
+   version of passwmr, numpy or scipy that differs, since those could change the numbers);
+2. validates the whole design through the Rust core for one step, so that a value the core would
+   refuse (a gain <= 0, sigma0 = 3, a bound (15) <= 0 under the theorem supervisor, ...) stops
+   the sweep before anything runs, with the spec key named;
+3. runs the chunks not yet finished, each written as one robots part and one switches part.
+
+A chunk's numbers depend only on the spec and the robot ids (sampling.py), and each robot is
+integrated alone by the core, so the dataset is the same for any chunk size, thread count, or
+number of interruptions.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import re
+
+import numpy as np
+import pandas as pd
+import scipy
+
+from .._core import __version__
+from .._simulate import simulate
+from ..errors import InvalidInputError
+from . import sampling
+from .bounds import bound_columns
+from .dataset import Store, metadata
+from .progress import Progress
+from .spec import POSITION, Spec, differences
+
+ID_COLUMNS = ("robot", "sample", "draw", "grid_point", "replicate", "arm", "supervisor", "decouple")
+_VALIDATE_CHUNK = 1 << 16
+_CORE_MESSAGE = re.compile(r"^(\w+)\[(\d+)\] = ")
+
+
+def versions() -> dict[str, str]:
+    """What could change the numbers of a chunk, recorded in the run metadata."""
+    return {"passwmr": __version__, "numpy": np.__version__, "scipy": scipy.__version__}
+
+
+def run(
+    spec: Spec,
+    out,
+    *,
+    chunk: int = 1024,
+    threads: int | None = None,
+    progress: bool | None = True,
+    stream=None,
+) -> Store:
+    """Run (or finish) `spec` into directory `out`; returns the Store of the finished sweep."""
+    if chunk < 1:
+        raise InvalidInputError(f"chunk = {chunk}: must be >= 1")
+    store = Store(out)
+    stored = store.read_spec()
+    if stored is not None:
+        _refuse_other(store, spec, *stored)
+    validate(spec, threads=threads)
+    run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
+    store.initialize(spec, run_meta)
+    store.clean()
+    meta = metadata(spec, run_meta)
+
+    finished = store.finished()
+    todo = [(a, min(a + chunk, b)) for a, b in _gaps(finished, spec.n_robots) for a in range(a, b, chunk)]
+    done = spec.n_robots - sum(b - a for a, b in todo)
+    bar = Progress(spec.n_robots, done, label=spec.name, stream=stream) if progress else None
+    design = sampling.Design(spec)
+    for a, b in todo:
+        robots, switches = simulate_chunk(spec, a, b, design, threads=threads)
+        store.write(a, b, robots, switches, meta)
+        if bar:
+            bar.update(b - a)
+    if bar:
+        bar.close()
+    return store
+
+
+def simulate_chunk(
+    spec: Spec, start: int, stop: int, design: sampling.Design | None = None, *, threads: int | None = None
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The robots and switches tables of robots start..stop-1 (each arm one call to simulate)."""
+    where, cols = sampling.robots(spec, start, stop, design)
+    robot_frames, switch_frames = [], []
+    for arm, (supervisor, decouple) in enumerate(spec.arms):
+        mask = where.arm == arm
+        if not mask.any():
+            continue
+        result = simulate(
+            sampling.simulate_inputs(cols, mask), dt=spec.dt, t_end=spec.t_end, supervisor=supervisor,
+            decouple=decouple, log_switches=spec.log_switches, threads=threads,
+        )  # fmt: skip
+        summary = result.summary
+        n = len(summary)
+        head = {
+            "robot": where.robot[mask], "sample": where.sample[mask], "draw": where.draw[mask],
+            "grid_point": where.grid_point[mask], "replicate": where.replicate[mask], "arm": where.arm[mask],
+            "supervisor": np.full(n, supervisor, dtype=object), "decouple": np.full(n, decouple),
+        }  # fmt: skip
+        polar = {k: cols[k][mask] for k in POSITION if k in cols}
+        bounds = bound_columns(summary, head["decouple"], spec.factor, spec.theta_tol)
+        frame = pd.concat(
+            [pd.DataFrame(head), pd.DataFrame(polar, index=summary.index), summary, pd.DataFrame(bounds)],
+            axis=1,
+        )
+        frame["supervisor"] = frame["supervisor"].astype("str")
+        robot_frames.append(frame)
+        switches = result.switches.copy()
+        switches["robot"] = where.robot[mask][switches["robot"].to_numpy()]
+        switch_frames.append(switches)
+    robots = pd.concat(robot_frames, ignore_index=True).sort_values("robot", kind="stable", ignore_index=True)
+    switches = pd.concat(switch_frames, ignore_index=True).sort_values(
+        ["robot", "i"], kind="stable", ignore_index=True
+    )
+    return robots, switches
+
+
+def validate(spec: Spec, *, threads: int | None = None) -> None:
+    """Run every robot of the design through the core for one step; name the spec key of a refusal."""
+    design = sampling.Design(spec)
+    for start in range(0, spec.n_robots, _VALIDATE_CHUNK):
+        where, cols = sampling.robots(spec, start, min(start + _VALIDATE_CHUNK, spec.n_robots), design)
+        for arm, (supervisor, decouple) in enumerate(spec.arms):
+            mask = where.arm == arm
+            if not mask.any():
+                continue
+            try:
+                simulate(
+                    sampling.simulate_inputs(cols, mask), dt=spec.dt, t_end=spec.dt, supervisor=supervisor,
+                    decouple=decouple, log_switches=0, threads=threads,
+                )  # fmt: skip
+            except InvalidInputError as exc:
+                raise _named(spec, exc, where, mask, supervisor) from None
+
+
+def _named(
+    spec: Spec, exc: InvalidInputError, where: sampling.Ids, mask, supervisor: str
+) -> InvalidInputError:
+    message = str(exc)
+    match = _CORE_MESSAGE.match(message)
+    if not match:
+        return InvalidInputError(f"spec: {message}")
+    column, index = match[1], int(match[2])
+    robot = int(where.robot[mask][index])
+    sample, replicate = int(where.sample[mask][index]), int(where.replicate[mask][index])
+    at = f"robot {robot} (sample {sample}, replicate {replicate})"
+    if column == "c_m" and column not in spec.params:
+        return InvalidInputError(
+            f'sweep.supervisor = "{supervisor}": {at}: {message}; keep cm_bound > 0 over the swept '
+            'theta1, theta2, k_v, delta_o, delta_m, set params.c_m, or use supervisor "dwell"'
+        )
+    if column in spec.params:
+        key = f"params.{column}"
+    elif column in spec.initial:
+        key = f"initial.{column}"
+    elif column in ("x0", "y0") and "radius" in spec.initial:
+        key = "initial.radius"
+    else:
+        key = f"params.{column}"  # a default the spec did not override
+    return InvalidInputError(f"{key}: {at}: {message}")
+
+
+def _refuse_other(store: Store, spec: Spec, stored: Spec, run: dict) -> None:
+    diffs = differences(stored.canonical(), spec.canonical())
+    diffs += [
+        f"run.{k} = {run.get(k, '(absent)')!r} there, {v!r} here"
+        for k, v in versions().items()
+        if run.get(k) != v
+    ]
+    if diffs:
+        raise InvalidInputError(
+            f"{store.root} holds a different sweep; use another --out or remove it. Differences: "
+            + "; ".join(diffs)
+        )
+
+
+def _gaps(finished: list[tuple[int, int]], total: int) -> list[tuple[int, int]]:
+    gaps, at = [], 0
+    for a, b in sorted(finished):
+        if a > at:
+            gaps.append((at, a))
+        at = max(at, b)
+    if at < total:
+        gaps.append((at, total))
+    return gaps
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")

@@ -1,0 +1,374 @@
+"""A sweep specification: TOML in, a validated `Spec` out, and back to canonical TOML.
+
+Everything that can be checked without simulating is checked here, before anything runs, and
+every message names the spec key. Values the Rust core must accept (gains > 0, sigma0 in {1, 2},
+a positive bound (15) under the theorem supervisor, ...) are checked by running the design through
+the core for one step (`runner.validate`), so the core stays the one place those rules live.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+from .._robots import COLUMNS, REQUIRED
+from ..errors import InvalidInputError
+from .distributions import Distribution, Entry, Fixed, Grid, parse_entry
+
+METHODS = ("random", "sobol", "lhs", "grid")
+SUPERVISORS = ("theorem", "dwell")
+POSITION = ("radius", "bearing")  # polar initial position about (x_d, y_d)
+INITIAL = ("x0", "y0", "theta0", "v0", "w0", "sigma0", *POSITION)
+PARAMS = (*COLUMNS, *POSITION)
+TABLES = ("sweep", "params", "initial", "bounds", "plot", "run")
+SWEEP_KEYS = (
+    "name", "description", "samples", "replicates", "method", "seed", "supervisor", "decouple",
+    "dt", "t_end", "log_switches",
+)  # fmt: skip
+BOUNDS_KEYS = ("factor", "theta_tol")
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A validated sweep. `params` vary per parameter set, `initial` per replicate."""
+
+    name: str
+    samples: int
+    replicates: int
+    method: str
+    seed: int
+    supervisors: tuple[str, ...]
+    decouples: tuple[bool, ...]
+    dt: float
+    t_end: float
+    log_switches: int
+    params: dict[str, Entry]
+    initial: dict[str, Entry]
+    description: str = ""
+    factor: float = 10.0  # reads c_m delta_o >> delta_m as c_m delta_o >= factor * delta_m
+    theta_tol: float = 0.01  # |theta - theta1| at t_end below which the orientation has settled
+    heatmap: tuple[str, str] | None = None
+
+    @property
+    def sampled(self) -> list[tuple[str, Distribution]]:
+        """The dimensions of the sampled design, in the fixed order of PARAMS."""
+        return [(k, e) for k, e in self.params.items() if isinstance(e, Distribution)]
+
+    @property
+    def grid_axes(self) -> list[tuple[str, Grid]]:
+        return [(k, e) for k, e in self.params.items() if isinstance(e, Grid)]
+
+    @property
+    def arms(self) -> list[tuple[str, bool]]:
+        """(supervisor, decouple) pairs run on the same robots, in the order listed."""
+        return [(s, d) for s in self.supervisors for d in self.decouples]
+
+    @property
+    def n_grid(self) -> int:
+        return math.prod(len(g.values) for _, g in self.grid_axes)
+
+    @property
+    def n_sets(self) -> int:
+        """Parameter sets: every draw of the sampled part at every grid point."""
+        return self.samples * self.n_grid
+
+    @property
+    def n_robots(self) -> int:
+        return self.n_sets * self.replicates * len(self.arms)
+
+    @property
+    def varied(self) -> list[str]:
+        """Columns that change across robots: grid axes, sampled params, then initial conditions."""
+        return (
+            [k for k, _ in self.grid_axes]
+            + [k for k, _ in self.sampled]
+            + [k for k, e in self.initial.items() if not isinstance(e, Fixed)]
+        )
+
+    def notes(self) -> list[str]:
+        out = []
+        if self.method == "sobol" and self.samples & (self.samples - 1):
+            out.append(f"sweep.samples = {self.samples}: Sobol' points balance best for a power of 2")
+        return out
+
+    def canonical(self) -> dict:
+        """The spec as plain TOML data with every default explicit; equal specs give equal dicts."""
+        sweep = {
+            "name": self.name, "description": self.description, "samples": self.samples,
+            "replicates": self.replicates, "method": self.method, "seed": self.seed,
+            "supervisor": list(self.supervisors), "decouple": list(self.decouples),
+            "dt": self.dt, "t_end": self.t_end, "log_switches": self.log_switches,
+        }  # fmt: skip
+        out = {
+            "sweep": sweep,
+            "params": {k: e.canonical() for k, e in self.params.items()},
+            "initial": {k: e.canonical() for k, e in self.initial.items()},
+            "bounds": {"factor": self.factor, "theta_tol": self.theta_tol},
+        }
+        if self.heatmap is not None:
+            out["plot"] = {"heatmap": list(self.heatmap)}
+        return out
+
+    def to_toml(self, run: dict | None = None) -> str:
+        data = self.canonical()
+        if run:
+            data["run"] = run
+        return dumps(data)
+
+
+def parse_file(path: str | Path) -> Spec:
+    """Read and validate a spec file; `sweep.name` defaults to the file's stem."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InvalidInputError(f"{path}: cannot read the spec ({exc.strerror})") from None
+    return parse(text, default_name=path.stem)
+
+
+def parse(text: str, *, default_name: str = "sweep") -> Spec:
+    """Validate TOML text (or an already parsed dict) into a Spec."""
+    if isinstance(text, dict):
+        data = text
+    else:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise InvalidInputError(f"spec: not valid TOML ({exc})") from None
+    for table, value in data.items():
+        if table not in TABLES:
+            raise InvalidInputError(f"{table}: unknown table; the tables are {', '.join(TABLES[:-1])}")
+        if not isinstance(value, dict):
+            raise InvalidInputError(f"{table}: expected a table [{table}]")
+    if "sweep" not in data:
+        raise InvalidInputError("sweep: missing table [sweep]")
+    sweep = data["sweep"]
+    _refuse_unknown("sweep", sweep, SWEEP_KEYS)
+    method = _choice("sweep.method", sweep.get("method", "random"), METHODS)
+    samples = _integer("sweep.samples", sweep.get("samples", 1), 1)
+    params = _entries("params", data.get("params", {}), PARAMS)
+    initial = _entries("initial", data.get("initial", {}), INITIAL)
+    _check_columns(params, initial)
+    _check_method(method, samples, params)
+
+    bounds = data.get("bounds", {})
+    _refuse_unknown("bounds", bounds, BOUNDS_KEYS)
+    factor = _positive("bounds.factor", bounds.get("factor", 10.0), strict=False)
+    theta_tol = _positive("bounds.theta_tol", bounds.get("theta_tol", 0.01))
+    dt = _positive("sweep.dt", sweep.get("dt", 1e-3))
+    t_end = _positive("sweep.t_end", sweep.get("t_end", 30.0))
+    if math.floor(t_end / dt + 0.5) < 1:
+        raise InvalidInputError(f"sweep.t_end = {t_end:g}: less than one step of dt = {dt:g}")
+    spec = Spec(
+        name=_string("sweep.name", sweep.get("name", default_name)),
+        description=_string("sweep.description", sweep.get("description", "")),
+        samples=samples,
+        replicates=_integer("sweep.replicates", sweep.get("replicates", 1), 1),
+        method=method,
+        seed=_integer("sweep.seed", sweep.get("seed", 0), 0, 2**63 - 1),
+        supervisors=tuple(
+            _choice("sweep.supervisor", s, SUPERVISORS) for s in _listed(sweep, "supervisor", "theorem")
+        ),
+        decouples=tuple(_boolean("sweep.decouple", d) for d in _listed(sweep, "decouple", True)),
+        dt=dt,
+        t_end=t_end,
+        log_switches=_integer("sweep.log_switches", sweep.get("log_switches", 64), 0),
+        params=params,
+        initial=initial,
+        factor=factor,
+        theta_tol=theta_tol,
+    )
+    heatmap = _heatmap(data.get("plot", {}), spec)
+    return replace(spec, heatmap=heatmap)
+
+
+def differences(stored: dict, given: dict) -> list[str]:
+    """The dotted keys where two canonical specs differ (the [plot] table is presentation only)."""
+    a, b = (
+        _flatten({k: v for k, v in stored.items() if k != "plot"}),
+        _flatten({k: v for k, v in given.items() if k != "plot"}),
+    )
+    out = []
+    for key in sorted(set(a) | set(b)):
+        if a.get(key, _ABSENT) != b.get(key, _ABSENT):
+            out.append(f"{key} = {_show(a.get(key, _ABSENT))} there, {_show(b.get(key, _ABSENT))} here")
+    return out
+
+
+_ABSENT = object()
+
+
+def _show(value) -> str:
+    return "(absent)" if value is _ABSENT else _value(value)
+
+
+def _flatten(data: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in data.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _entries(table: str, data: dict, allowed: tuple[str, ...]) -> dict[str, Entry]:
+    for key in data:
+        if key not in allowed:
+            hint = (
+                "put it in [params]"
+                if table == "initial" and key in PARAMS
+                else f"the columns are {', '.join(allowed)}"
+            )
+            raise InvalidInputError(f"{table}.{key}: unknown column; {hint}")
+    entries = {key: parse_entry(f"{table}.{key}", data[key]) for key in allowed if key in data}
+    if table == "initial":
+        for key, entry in entries.items():
+            if isinstance(entry, Grid):
+                raise InvalidInputError(
+                    f"initial.{key}: a grid axis belongs in [params]; initial conditions are drawn"
+                    " per replicate"
+                )
+    return entries
+
+
+def _check_columns(params: dict, initial: dict) -> None:
+    both = [k for k in params if k in initial]
+    if both:
+        raise InvalidInputError(f"initial.{both[0]}: also given in [params]; give each column once")
+    given = set(params) | set(initial)
+    polar = [k for k in POSITION if k in given]
+    cartesian = [k for k in ("x0", "y0") if k in given]
+    if polar and cartesian:
+        raise InvalidInputError(
+            f"initial.{polar[0]}: give the initial position by x0 and y0 or by radius and bearing, not both"
+        )
+    if polar and len(polar) == 1:
+        missing = "bearing" if polar[0] == "radius" else "radius"
+        raise InvalidInputError(f"initial.{missing}: missing; {polar[0]} needs {missing}")
+    for col in REQUIRED:
+        if col not in given and not (polar and col in ("x0", "y0")):
+            how = "x0 and y0, or radius and bearing" if col in ("x0", "y0") else col
+            raise InvalidInputError(f"initial.{col}: missing; give {how}")
+
+
+def _check_method(method: str, samples: int, params: dict) -> None:
+    if method != "grid":
+        return
+    for key, entry in params.items():
+        if isinstance(entry, Distribution):
+            raise InvalidInputError(
+                f'params.{key}: method = "grid" takes numbers and grid axes only, not dist = "{entry.dist}"'
+            )
+    if samples != 1:
+        raise InvalidInputError(
+            f'sweep.samples = {samples}: method = "grid" has no sampled part; the grid axes set the size'
+        )
+
+
+def _heatmap(plot: dict, spec: Spec) -> tuple[str, str] | None:
+    _refuse_unknown("plot", plot, ("heatmap",))
+    if "heatmap" not in plot:
+        return tuple(spec.varied[:2]) if len(spec.varied) >= 2 else None
+    axes = plot["heatmap"]
+    if not (isinstance(axes, list) and len(axes) == 2 and all(isinstance(a, str) for a in axes)):
+        raise InvalidInputError(f"plot.heatmap = {axes!r}: expected two column names")
+    for a in axes:
+        if a not in spec.varied:
+            raise InvalidInputError(
+                f"plot.heatmap: {a!r} is not a swept column;"
+                f" the swept ones are {', '.join(spec.varied) or 'none'}"
+            )
+    if axes[0] == axes[1]:
+        raise InvalidInputError(f"plot.heatmap: the two axes are both {axes[0]!r}")
+    return tuple(axes)
+
+
+def _refuse_unknown(table: str, data: dict, allowed: tuple[str, ...]) -> None:
+    for key in data:
+        if key not in allowed:
+            raise InvalidInputError(f"{table}.{key}: unknown key; [{table}] takes {', '.join(allowed)}")
+
+
+def _listed(sweep: dict, key: str, default) -> list:
+    value = sweep.get(key, default)
+    values = value if isinstance(value, list) else [value]
+    if not values:
+        raise InvalidInputError(f"sweep.{key} = []: give at least one")
+    if len(set(values)) != len(values):
+        raise InvalidInputError(f"sweep.{key} = {_value(values)}: listed twice")
+    return values
+
+
+def _integer(key: str, value, low: int, high: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InvalidInputError(f"{key} = {value!r}: expected an integer")
+    if value < low:
+        raise InvalidInputError(f"{key} = {value}: must be >= {low}")
+    if high is not None and value > high:
+        raise InvalidInputError(f"{key} = {value}: must be <= {high}")
+    return value
+
+
+def _positive(key: str, value, *, strict: bool = True) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InvalidInputError(f"{key} = {value!r}: expected a number")
+    value = float(value)
+    if not math.isfinite(value) or value < 0 or (strict and value == 0):
+        raise InvalidInputError(f"{key} = {value:g}: must be finite and {'>' if strict else '>='} 0")
+    return value
+
+
+def _choice(key: str, value, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise InvalidInputError(f"{key} = {_value(value)}: expected one of {', '.join(allowed)}")
+    return value
+
+
+def _boolean(key: str, value) -> bool:
+    if not isinstance(value, bool):
+        raise InvalidInputError(f"{key} = {value!r}: expected true or false")
+    return value
+
+
+def _string(key: str, value) -> str:
+    if not isinstance(value, str):
+        raise InvalidInputError(f"{key} = {value!r}: expected a string")
+    return value
+
+
+def dumps(data: dict) -> str:
+    """TOML for the plain data of `Spec.canonical` (tables of scalars, lists and inline tables)."""
+    lines = []
+    for table, entries in data.items():
+        lines.append(f"[{table}]")
+        lines.extend(f"{_key(k)} = {_value(v)}" for k, v in entries.items())
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _key(key: str) -> str:
+    return key if key.replace("_", "").isalnum() else _value(key)
+
+
+def _value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str):
+        escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+        return f'"{escaped}"'
+    if isinstance(value, list):
+        return "[" + ", ".join(_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"cannot write {type(value).__name__} as TOML")
