@@ -135,7 +135,7 @@ def parse_entry(key: str, value) -> Entry:
     dist = value["dist"]
     if dist not in _KEYS:
         raise InvalidInputError(
-            f"{key}.dist = {dist!r}: unknown distribution; use one of {', '.join(DISTRIBUTIONS)}"
+            f"{key}.dist = {_quote(dist)}: unknown distribution; use one of {', '.join(DISTRIBUTIONS)}"
             " (or grid = [values])"
         )
     _refuse_unknown(key, value, ("dist", *_KEYS[dist]), f'dist = "{dist}"')
@@ -169,7 +169,8 @@ def _parse_grid(key: str, value: dict) -> Grid:
         return Grid(_number_list(f"{key}.grid", spacing))
     if spacing not in ("linear", "log"):
         raise InvalidInputError(
-            f'{key}.grid = {spacing!r}: expected a list of values, or "linear" or "log" with low, high, num'
+            f"{key}.grid = {_quote(spacing)}: expected a list of values,"
+            ' or "linear" or "log" with low, high, num'
         )
     _refuse_unknown(key, value, ("grid", "low", "high", "num"), f'grid = "{spacing}"')
     for k in ("low", "high", "num"):
@@ -196,6 +197,10 @@ def _number_list(key: str, values) -> tuple[float, ...]:
     if not isinstance(values, list) or not values:
         raise InvalidInputError(f"{key} = {values!r}: expected a non-empty list of numbers")
     return tuple(number(f"{key}[{i}]", v) for i, v in enumerate(values))
+
+
+def _quote(value) -> str:
+    return f'"{value}"' if isinstance(value, str) else repr(value)
 
 
 def _refuse_unknown(key: str, table: dict, allowed: tuple[str, ...], kind: str) -> None:

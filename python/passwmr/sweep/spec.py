@@ -278,11 +278,11 @@ def _heatmap(plot: dict, spec: Spec) -> tuple[str, str] | None:
         return tuple(spec.varied[:2]) if len(spec.varied) >= 2 else None
     axes = plot["heatmap"]
     if not (isinstance(axes, list) and len(axes) == 2 and all(isinstance(a, str) for a in axes)):
-        raise InvalidInputError(f"plot.heatmap = {axes!r}: expected two column names")
+        raise InvalidInputError(f"plot.heatmap = {_value(axes)}: expected two column names")
     for a in axes:
         if a not in spec.varied:
             raise InvalidInputError(
-                f"plot.heatmap: {a!r} is not a swept column;"
+                f"plot.heatmap: {_value(a)} is not a swept column;"
                 f" the swept ones are {', '.join(spec.varied) or 'none'}"
             )
     if axes[0] == axes[1]:
