@@ -2,31 +2,34 @@
 
 use nalgebra::Vector2;
 
+use crate::integrator::VectorField;
 use crate::model::{Plant, State, THETA, V, W, X, Y};
 use crate::potential::Quadratic;
+use crate::real::Real;
 
 /// Damping gains b, b_w and the heading spring k_w of (6).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Gains {
-    pub b: f64,
-    pub b_w: f64,
-    pub k_w: f64,
+pub struct Gains<T = f64> {
+    pub b: T,
+    pub b_w: T,
+    pub k_w: T,
 }
 
 /// Everything (6) needs; `decouple = false` drops its first (Coriolis-cancelling) term, so the
 /// coupling of (4)-(5) acts.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControlLaw {
-    pub plant: Plant,
-    pub gains: Gains,
-    pub potential: Quadratic,
+pub struct ControlLaw<T = f64> {
+    pub plant: Plant<T>,
+    pub gains: Gains<T>,
+    pub potential: Quadratic<T>,
     pub decouple: bool,
 }
 
-impl ControlLaw {
-    /// u = (u_v, u_w) of (6), pulling the heading to theta_sigma.
-    pub fn u(&self, s: &State, theta_sigma: f64) -> Vector2<f64> {
-        let (sin, cos) = s[THETA].sin_cos();
+impl<T: Real> ControlLaw<T> {
+    /// u = (u_v, u_w) of (6) pulling the heading to theta_sigma, given (sin, cos) of theta.
+    #[inline(always)]
+    pub fn u_with(&self, s: &State<T>, theta_sigma: T, heading: (T, T)) -> Vector2<T> {
+        let (sin, cos) = heading;
         let grad = self.potential.gradient(s[X], s[Y]);
         let g = &self.gains;
         let feedback = Vector2::new(
@@ -40,8 +43,30 @@ impl ControlLaw {
         }
     }
 
-    /// The closed-loop vector field: the plant (1)-(2) under (6).
-    pub fn closed_loop(&self, s: &State, theta_sigma: f64) -> State {
-        self.plant.derivative(s, self.u(s, theta_sigma))
+    /// u = (u_v, u_w) of (6), pulling the heading to theta_sigma.
+    pub fn u(&self, s: &State<T>, theta_sigma: T) -> Vector2<T> {
+        self.u_with(s, theta_sigma, s[THETA].sin_cos())
+    }
+
+    /// The closed-loop vector field: the plant (1)-(2) under (6); one sin/cos per call.
+    #[inline(always)]
+    pub fn closed_loop(&self, s: &State<T>, theta_sigma: T) -> State<T> {
+        let heading = s[THETA].sin_cos();
+        self.plant
+            .derivative_with(s, self.u_with(s, theta_sigma, heading), heading)
+    }
+}
+
+/// The closed loop with the heading pulled to a fixed theta_sigma, as a vector field for RK4.
+#[derive(Debug, Clone, Copy)]
+pub struct ClosedLoop<'a, T> {
+    pub law: &'a ControlLaw<T>,
+    pub theta_sigma: T,
+}
+
+impl<T: Real> VectorField<T, 5> for ClosedLoop<'_, T> {
+    #[inline(always)]
+    fn eval(&self, s: &State<T>) -> State<T> {
+        self.law.closed_loop(s, self.theta_sigma)
     }
 }

@@ -10,11 +10,12 @@ pub mod integrator;
 pub mod model;
 pub mod params;
 pub mod potential;
+pub mod real;
 pub mod run;
 pub mod supervisor;
 pub mod team;
 
-pub use batch::run_batch;
+pub use batch::{Kernel, run_batch, run_batch_with};
 pub use error::Error;
 pub use params::{COLUMNS, Robot, Settings, robots_from_columns};
 pub use run::{Outcome, RobotRun, Sample, Status, SwitchRecord, run_robot};

@@ -1,10 +1,13 @@
 //! The wheeled mobile robot: kinematics (1) and dynamics (2) projected on the admissible
 //! distribution, with the centre of mass a distance d ahead of the geometric centre.
+//! Generic over [`Real`]: one robot (`f64`) or a pack of robots in lanes.
 
 use nalgebra::{SVector, Vector2};
 
+use crate::real::Real;
+
 /// (x, y, theta, v, w): position of the geometric centre, heading, forward and angular velocity.
-pub type State = SVector<f64, 5>;
+pub type State<T = f64> = SVector<T, 5>;
 
 /// Index names for the components of a [`State`].
 pub const X: usize = 0;
@@ -15,33 +18,38 @@ pub const W: usize = 4;
 
 /// The inertial parameters of the plant (2): D = diag(m, I), Q from m d theta'.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Plant {
-    pub m: f64,
-    pub inertia: f64,
-    pub d: f64,
+pub struct Plant<T = f64> {
+    pub m: T,
+    pub inertia: T,
+    pub d: T,
 }
 
-impl Plant {
+impl<T: Real> Plant<T> {
     /// kappa_v = m v^2 / 2, the kinetic energy of the forward motion (4).
-    pub fn kappa_v(&self, v: f64) -> f64 {
-        0.5 * self.m * v * v
+    #[inline(always)]
+    pub fn kappa_v(&self, v: T) -> T {
+        self.m * v * v * 0.5
     }
 
     /// kappa = m v^2/2 + I w^2/2, the storage function of the passivity (3).
-    pub fn kappa(&self, s: &State) -> f64 {
-        self.kappa_v(s[V]) + 0.5 * self.inertia * s[W] * s[W]
+    #[inline(always)]
+    pub fn kappa(&self, s: &State<T>) -> T {
+        self.kappa_v(s[V]) + self.inertia * s[W] * s[W] * 0.5
     }
 
     /// The Coriolis term Q(theta') nu of (2); skew-symmetric, so it moves energy between
     /// v and w without creating any.
-    pub fn coriolis(&self, v: f64, w: f64) -> Vector2<f64> {
+    #[inline(always)]
+    pub fn coriolis(&self, v: T, w: T) -> Vector2<T> {
         let mdw = self.m * self.d * w;
-        Vector2::new(-mdw * w, mdw * v)
+        Vector2::new(-(mdw * w), mdw * v)
     }
 
     /// The time derivative of the state under the input u = (u_v, u_w): (1) and (2).
-    pub fn derivative(&self, s: &State, u: Vector2<f64>) -> State {
-        let (sin, cos) = s[THETA].sin_cos();
+    /// `heading` is (sin theta, cos theta), which the caller has already computed.
+    #[inline(always)]
+    pub fn derivative_with(&self, s: &State<T>, u: Vector2<T>, heading: (T, T)) -> State<T> {
+        let (sin, cos) = heading;
         let q_nu = self.coriolis(s[V], s[W]);
         State::from([
             s[V] * cos,
@@ -50,5 +58,11 @@ impl Plant {
             (u[0] - q_nu[0]) / self.m,
             (u[1] - q_nu[1]) / self.inertia,
         ])
+    }
+
+    /// The time derivative of the state under the input u = (u_v, u_w): (1) and (2).
+    #[inline(always)]
+    pub fn derivative(&self, s: &State<T>, u: Vector2<T>) -> State<T> {
+        self.derivative_with(s, u, s[THETA].sin_cos())
     }
 }

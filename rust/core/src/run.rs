@@ -1,11 +1,16 @@
-//! One robot's closed-loop run: RK4 steps, the supervisor after each, and the measurements of
-//! Theorem 1's claims (docs/semantics.md is the contract).
+//! The closed-loop run of a pack of L robots stepped together in lanes: RK4 steps, the
+//! supervisor after each, and the measurements of Theorem 1's claims (docs/semantics.md is the
+//! contract). Lanes never mix, so a robot's result does not depend on L or on its pack mates.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use crate::control::{ClosedLoop, ControlLaw, Gains};
 use crate::integrator::rk4_step;
-use crate::model::{State, V, X, Y};
+use crate::model::{Plant, State, V, X, Y};
 use crate::params::{Robot, Settings};
+use crate::potential::Quadratic;
+use crate::real::{Lanes, sin_cos};
+use crate::supervisor::Supervisor;
 
 /// How often, in steps, a run looks at the cancel flag.
 const CANCEL_POLL: u64 = 4096;
@@ -87,120 +92,255 @@ pub struct RobotRun {
 
 /// Run one robot over [0, t_end]; None if `cancel` was raised meanwhile.
 pub fn run_robot(robot: &Robot, settings: &Settings, cancel: &AtomicBool) -> Option<RobotRun> {
-    let law = robot.control_law(settings.decouple);
-    let supervisor = robot.supervisor(settings.supervisor, settings.dt);
-    let potential = robot.potential;
-    let plant = robot.plant;
-    let level = supervisor.level;
+    run_pack::<1>(std::slice::from_ref(robot), settings, cancel).map(|mut runs| runs.remove(0))
+}
+
+/// One robot's bookkeeping: what the supervisor did and what Theorem 1's claims measured.
+struct Books {
+    /// (cos, sin) of theta_1 and theta_2: the unit normals of M_1 and M_2.
+    normals: [(f64, f64); 2],
+    n_switch: u64,
+    n_switch_inside: u64,
+    t_last_switch: f64,
+    t_enter: f64,
+    phi_last_outside: f64,
+    phi_decreasing: bool,
+    premise_all: bool,
+    ratio_min: f64,
+    status: Status,
+    /// The state where a diverged run stopped.
+    stopped_at: Option<State>,
+    switches: Vec<SwitchRecord>,
+    trajectory: Vec<Sample>,
+}
+
+/// Gather one quantity of every robot of the pack into lanes (padding lanes repeat robot 0).
+#[inline(always)]
+fn gather<const L: usize>(robots: &[Robot], f: impl Fn(&Robot) -> f64) -> Lanes<L> {
+    Lanes::from_fn(|i| f(robots.get(i).unwrap_or(&robots[0])))
+}
+
+#[inline(always)]
+fn lane_state<const L: usize>(s: &State<Lanes<L>>, i: usize) -> State {
+    State::from_fn(|j, _| s[j].0[i])
+}
+
+/// Run up to L robots together over [0, t_end]; None if `cancel` was raised meanwhile.
+/// Inlined into each CPU-feature variant of the batch runner, so that its lane loops are
+/// compiled for that instruction set.
+#[inline(always)]
+pub fn run_pack<const L: usize>(
+    robots: &[Robot],
+    settings: &Settings,
+    cancel: &AtomicBool,
+) -> Option<Vec<RobotRun>> {
+    let n = robots.len().min(L);
+    let robot = |i: usize| robots.get(i).unwrap_or(&robots[0]);
     let dt = settings.dt;
+    let law = ControlLaw {
+        plant: Plant {
+            m: gather(robots, |r| r.plant.m),
+            inertia: gather(robots, |r| r.plant.inertia),
+            d: gather(robots, |r| r.plant.d),
+        },
+        gains: Gains {
+            b: gather(robots, |r| r.gains.b),
+            b_w: gather(robots, |r| r.gains.b_w),
+            k_w: gather(robots, |r| r.gains.k_w),
+        },
+        potential: Quadratic {
+            k_v: gather(robots, |r| r.potential.k_v),
+            x_d: gather(robots, |r| r.potential.x_d),
+            y_d: gather(robots, |r| r.potential.y_d),
+        },
+        decouple: settings.decouple,
+    };
+    let (plant, potential) = (law.plant, law.potential);
+    let mut s: State<Lanes<L>> = State::from_fn(|j, _| gather(robots, |r| r.initial[j]));
 
-    let mut s = robot.initial;
-    let mut sigma = robot.sigma0;
-    let mut k_last = 0;
-    let mut switches = Vec::new();
-    let mut trajectory = Vec::new();
-    let mut status = Status::Ok;
-    let mut n_switch = 0;
-    let mut n_switch_inside = 0;
-    let mut t_last_switch = f64::NAN;
-    let mut phi_last_outside = f64::INFINITY;
-    let mut phi_decreasing = true;
-    let mut premise_all = true;
-    let mut ratio_min = f64::NAN;
-
+    // What the step loop reads and writes every step, per lane.
+    let supervisor: [Supervisor; L] =
+        std::array::from_fn(|i| robot(i).supervisor(settings.supervisor, dt));
+    let mut sigma: [u8; L] = std::array::from_fn(|i| robot(i).sigma0);
+    let mut k_last = [0u64; L];
     let phi0 = potential.phi_v(s[X], s[Y]);
-    let mut t_enter = if phi0 <= level { 0.0 } else { f64::NAN };
-    let sample = |k: u64, s: &State, sigma: u8| Sample {
+    let mut inside: [bool; L] = std::array::from_fn(|i| phi0.0[i] <= supervisor[i].level);
+    let mut done: [bool; L] = std::array::from_fn(|i| i >= n); // padding lanes never report
+    let mut books: Vec<Books> = (0..L)
+        .map(|i| {
+            let normal = |theta: f64| {
+                let (sin, cos) = sin_cos(theta);
+                (cos, sin)
+            };
+            Books {
+                normals: [normal(robot(i).theta[0]), normal(robot(i).theta[1])],
+                n_switch: 0,
+                n_switch_inside: 0,
+                t_last_switch: f64::NAN,
+                t_enter: if inside[i] { 0.0 } else { f64::NAN },
+                phi_last_outside: f64::INFINITY,
+                phi_decreasing: true,
+                premise_all: true,
+                ratio_min: f64::NAN,
+                status: Status::Ok,
+                stopped_at: None,
+                switches: Vec::new(),
+                trajectory: Vec::new(),
+            }
+        })
+        .collect();
+    let mut theta_sigma = Lanes::<L>::from_fn(|i| robot(i).theta_sigma(sigma[i]));
+    let mut normal_cos = Lanes::<L>::from_fn(|i| books[i].normals[usize::from(sigma[i] - 1)].0);
+    let mut normal_sin = Lanes::<L>::from_fn(|i| books[i].normals[usize::from(sigma[i] - 1)].1);
+
+    let record = |i: usize, k: u64, s: State, sigma: u8| Sample {
         k,
         t: k as f64 * dt,
-        state: *s,
+        state: s,
         sigma,
-        phi: potential.phi_v(s[X], s[Y]),
-        kappa_v: plant.kappa_v(s[V]),
+        phi: robot(i).potential.phi_v(s[X], s[Y]),
+        kappa_v: robot(i).plant.kappa_v(s[V]),
     };
     if settings.record_every.is_some() {
-        trajectory.push(sample(0, &s, sigma));
+        for i in 0..n {
+            books[i]
+                .trajectory
+                .push(record(i, 0, lane_state(&s, i), sigma[i]));
+        }
     }
 
     for k in 1..=settings.n_steps() {
         if k % CANCEL_POLL == 0 && cancel.load(Ordering::Relaxed) {
             return None;
         }
-        let theta_sigma = robot.theta_sigma(sigma);
-        s = rk4_step(|z| law.closed_loop(z, theta_sigma), &s, dt);
-        let t = k as f64 * dt;
-        if !s.iter().all(|c| c.is_finite()) {
-            status = Status::Diverged;
-            t_enter = f64::NAN;
-            break;
-        }
-
+        let field = ClosedLoop {
+            law: &law,
+            theta_sigma,
+        };
+        s = rk4_step(field, &s, dt);
         let phi = potential.phi_v(s[X], s[Y]);
-        let inside = phi <= level;
-        if !inside {
-            t_enter = f64::NAN;
-        } else if t_enter.is_nan() {
-            t_enter = t;
-        }
-
         let kappa_v = plant.kappa_v(s[V]);
-        let dist = potential.dist_to_submanifold(s[X], s[Y], theta_sigma);
-        let decision = supervisor.decide(k - k_last, sigma, phi, kappa_v, dist);
-        if decision.switch {
-            sigma = 3 - sigma;
-            k_last = k;
-            n_switch += 1;
-            t_last_switch = t;
-            premise_all &= decision.premise;
-            let dist_new = potential.dist_to_submanifold(s[X], s[Y], robot.theta_sigma(sigma));
-            let ratio = dist_new / phi.sqrt();
-            if inside {
-                n_switch_inside += 1;
-            } else {
-                phi_decreasing &= phi < phi_last_outside;
-                phi_last_outside = phi;
-                ratio_min = ratio_min.min(ratio);
+        let dist = potential.dist_along(s[X], s[Y], (normal_cos, normal_sin));
+
+        // The common case is branch-free over the lanes; a lane that switches, stops being
+        // finite or crosses the boundary of L_{delta_o^2} takes the slow path below.
+        let mut finite = [true; L];
+        let mut now_inside = [false; L];
+        let mut switch = [false; L];
+        let mut premise = [false; L];
+        let mut attention = false;
+        for i in 0..L {
+            for c in s.iter() {
+                finite[i] &= c.0[i].is_finite();
             }
-            if switches.len() < settings.log_switches {
-                switches.push(SwitchRecord {
-                    i: n_switch,
-                    k,
-                    t,
-                    sigma,
-                    x: s[X],
-                    y: s[Y],
-                    phi,
-                    kappa_v,
-                    dist,
-                    ratio,
-                    premise: decision.premise,
-                });
+            now_inside[i] = phi.0[i] <= supervisor[i].level;
+            let decision =
+                supervisor[i].decide(k - k_last[i], sigma[i], phi.0[i], kappa_v.0[i], dist.0[i]);
+            switch[i] = decision.switch;
+            premise[i] = decision.premise;
+            attention |= !done[i] & (switch[i] | !finite[i] | (now_inside[i] != inside[i]));
+        }
+        if attention {
+            let t = k as f64 * dt;
+            for i in 0..n {
+                if done[i] {
+                    continue;
+                }
+                let b = &mut books[i];
+                if !finite[i] {
+                    b.status = Status::Diverged;
+                    b.stopped_at = Some(lane_state(&s, i));
+                    done[i] = true;
+                    continue;
+                }
+                if now_inside[i] != inside[i] {
+                    inside[i] = now_inside[i];
+                    b.t_enter = if inside[i] { t } else { f64::NAN };
+                }
+                if switch[i] {
+                    let (x, y) = (s[X].0[i], s[Y].0[i]);
+                    sigma[i] = 3 - sigma[i];
+                    k_last[i] = k;
+                    let normal = b.normals[usize::from(sigma[i] - 1)];
+                    theta_sigma.0[i] = robot(i).theta_sigma(sigma[i]);
+                    (normal_cos.0[i], normal_sin.0[i]) = normal;
+                    b.n_switch += 1;
+                    b.t_last_switch = t;
+                    b.premise_all &= premise[i];
+                    let ratio = robot(i).potential.dist_along(x, y, normal) / phi.0[i].sqrt();
+                    if inside[i] {
+                        b.n_switch_inside += 1;
+                    } else {
+                        b.phi_decreasing &= phi.0[i] < b.phi_last_outside;
+                        b.phi_last_outside = phi.0[i];
+                        b.ratio_min = b.ratio_min.min(ratio);
+                    }
+                    if b.switches.len() < settings.log_switches {
+                        b.switches.push(SwitchRecord {
+                            i: b.n_switch,
+                            k,
+                            t,
+                            sigma: sigma[i],
+                            x,
+                            y,
+                            phi: phi.0[i],
+                            kappa_v: kappa_v.0[i],
+                            dist: dist.0[i],
+                            ratio,
+                            premise: premise[i],
+                        });
+                    }
+                }
+            }
+            if done.iter().all(|&d| d) {
+                break;
             }
         }
-        if settings.record_every.is_some_and(|n| k % n as u64 == 0) {
-            trajectory.push(sample(k, &s, sigma));
+        if settings
+            .record_every
+            .is_some_and(|every| k % every as u64 == 0)
+        {
+            for i in (0..n).filter(|&i| !done[i]) {
+                books[i]
+                    .trajectory
+                    .push(record(i, k, lane_state(&s, i), sigma[i]));
+            }
         }
     }
 
-    let outcome = Outcome {
-        state: s,
-        sigma,
-        phi: potential.phi_v(s[X], s[Y]),
-        kappa_v: plant.kappa_v(s[V]),
-        n_switch,
-        n_switch_inside,
-        t_last_switch,
-        t_enter,
-        c_m: robot.c_m,
-        kappa_max: supervisor.kappa_max,
-        phi_decreasing,
-        premise_all,
-        ratio_min,
-        status,
-    };
-    Some(RobotRun {
-        outcome,
-        switches,
-        trajectory,
-    })
+    let runs = books
+        .into_iter()
+        .take(n)
+        .enumerate()
+        .map(|(i, b)| {
+            let r = robot(i);
+            let state = b.stopped_at.unwrap_or_else(|| lane_state(&s, i));
+            let outcome = Outcome {
+                state,
+                sigma: sigma[i],
+                phi: r.potential.phi_v(state[X], state[Y]),
+                kappa_v: r.plant.kappa_v(state[V]),
+                n_switch: b.n_switch,
+                n_switch_inside: b.n_switch_inside,
+                t_last_switch: b.t_last_switch,
+                t_enter: if b.status == Status::Ok {
+                    b.t_enter
+                } else {
+                    f64::NAN
+                },
+                c_m: r.c_m,
+                kappa_max: supervisor[i].kappa_max,
+                phi_decreasing: b.phi_decreasing,
+                premise_all: b.premise_all,
+                ratio_min: b.ratio_min,
+                status: b.status,
+            };
+            RobotRun {
+                outcome,
+                switches: b.switches,
+                trajectory: b.trajectory,
+            }
+        })
+        .collect();
+    Some(runs)
 }

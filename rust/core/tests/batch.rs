@@ -5,7 +5,9 @@ mod common;
 
 use std::sync::atomic::AtomicBool;
 
-use passwmr_core::{Error, Robot, Settings, SupervisorKind, run_batch};
+use passwmr_core::{
+    Error, Kernel, Robot, Settings, SupervisorKind, run_batch, run_batch_with, run_robot,
+};
 
 fn random_robots(n: usize, settings: &Settings) -> Vec<Robot> {
     let mut stream = common::Stream(11);
@@ -39,6 +41,24 @@ fn results_do_not_depend_on_the_thread_count() {
     let bits = |runs: &[passwmr_core::RobotRun]| format!("{runs:?}");
     assert_eq!(bits(&one), bits(&three));
     assert_eq!(bits(&one), bits(&global));
+}
+
+#[test]
+fn every_kernel_and_pack_width_gives_the_single_robot_result_bit_for_bit() {
+    // Packs of 4, 8 or 16 lanes, baseline or AVX: a robot's arithmetic is the same.
+    let mut settings = common::settings(SupervisorKind::Dwell, 2e-3, 12.0);
+    settings.record_every = Some(100);
+    let robots = random_robots(37, &settings); // not a multiple of any pack width
+    let cancel = AtomicBool::new(false);
+    let alone: Vec<_> = robots
+        .iter()
+        .map(|r| run_robot(r, &settings, &cancel).unwrap())
+        .collect();
+    let bits = |runs: &[passwmr_core::RobotRun]| format!("{runs:?}");
+    for kernel in Kernel::available() {
+        let packed = run_batch_with(kernel, &robots, &settings, Some(2), &cancel).unwrap();
+        assert_eq!(bits(&packed), bits(&alone), "kernel {}", kernel.name());
+    }
 }
 
 #[test]

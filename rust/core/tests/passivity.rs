@@ -49,7 +49,7 @@ fn the_coupling_alone_conserves_energy() {
     };
     let start = State::from([0.0, 0.0, 0.0, 0.8, 1.4]);
     let end = (0..10000).fold(start, |s, _| {
-        rk4_step(|z| plant.derivative(z, Vector2::zeros()), &s, 1e-3)
+        rk4_step(|z: &State| plant.derivative(z, Vector2::zeros()), &s, 1e-3)
     });
     assert!((plant.kappa(&end) - plant.kappa(&start)).abs() < 1e-10);
     assert!(

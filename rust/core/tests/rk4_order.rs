@@ -3,6 +3,7 @@
 mod common;
 
 use passwmr_core::SupervisorKind;
+use passwmr_core::control::ClosedLoop;
 use passwmr_core::integrator::rk4_step;
 use passwmr_core::model::State;
 
@@ -24,7 +25,14 @@ fn solve(dt: f64, t_end: f64, decouple: bool) -> State {
     let theta_sigma = robot.theta_sigma(2);
     let n = (t_end / dt).round() as usize;
     (0..n).fold(robot.initial, |s, _| {
-        rk4_step(|z| law.closed_loop(z, theta_sigma), &s, dt)
+        rk4_step(
+            ClosedLoop {
+                law: &law,
+                theta_sigma,
+            },
+            &s,
+            dt,
+        )
     })
 }
 
