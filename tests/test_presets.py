@@ -1,0 +1,142 @@
+"""The presets reproduce Sec. IV: Fig. 4 (36 switches), Fig. 5 (10), and the rotating submanifold.
+
+Every count and time is asserted with the Rust core and with the reference integrator.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+
+import passwmr
+from passwmr import presets, rotating
+from passwmr.cli import main
+
+IMPLEMENTATIONS = ("core", "reference")
+
+
+@functools.cache
+def run(name: str, impl: str = "core", **overrides):
+    return presets.get(name).run(reference=impl == "reference", **overrides)
+
+
+def test_names_and_fresh_presets():
+    assert presets.names() == ["fig4", "fig5", "rotating"]
+    a = presets.get("fig4")
+    a.robots["b"] = -1.0
+    assert presets.get("fig4").robots["b"] > 0
+    with pytest.raises(passwmr.InvalidInputError, match="no preset 'fig6'"):
+        presets.get("fig6")
+    assert set(presets.get("fig5").robots) <= set(passwmr.COLUMNS)
+
+
+@pytest.mark.parametrize("impl", IMPLEMENTATIONS)
+def test_fig4_36_switches_the_last_correcting_the_orientation(impl):
+    p = presets.get("fig4")
+    result = run("fig4", impl)
+    s, sw = result.summary.iloc[0], result.switches
+    delta_o2 = p.robots["delta_o"] ** 2
+    assert s["status"] == "ok" and s["n_switch"] == 36 and list(sw["i"]) == list(range(1, 37))
+    t35, t36 = sw.iloc[34], sw.iloc[35]
+    assert abs(t35["t"] - 17.5) <= 0.25 and abs(t36["t"] - 18.0) <= 0.25
+    assert t35["phi"] > delta_o2  # still outside L at the 35th switch ...
+    assert t35["t"] < s["t_enter"] <= t36["t"]  # ... enters before the 36th and never leaves
+    assert t36["phi"] <= delta_o2 and t36["sigma"] == 1  # the 36th: inside, back to theta_1
+    assert (sw["phi"].iloc[:35] > delta_o2).all() and s["n_switch_inside"] == 1
+    assert s["t_last_switch"] == t36["t"] and s["sigma"] == 1
+    assert abs(s["theta"] - p.robots["theta1"]) < 1e-6 and s["phi"] <= delta_o2
+    # the dwell is long enough: conditions 1)-2) of Theorem 1 hold at every switch, phi_v decreases
+    assert s["premise_all"] and s["phi_decreasing"]
+
+
+@pytest.mark.parametrize("impl", IMPLEMENTATIONS)
+def test_fig5_ten_switches_then_none(impl):
+    p = presets.get("fig5")
+    result = run("fig5", impl)
+    s, sw = result.summary.iloc[0], result.switches
+    delta_o2 = p.robots["delta_o"] ** 2
+    assert s["status"] == "ok" and s["n_switch"] == 10
+    assert s["c_m"] == math.sqrt(2 / p.robots["k_v"])
+    assert (sw["phi"].iloc[:9] > delta_o2).all()
+    assert sw.iloc[8]["t"] < s["t_enter"] <= sw.iloc[9]["t"]  # in L after the 9th, for good
+    assert sw.iloc[9]["sigma"] == 1 and s["sigma"] == 1
+    assert abs(s["theta"] - p.robots["theta1"]) < 1e-6 and s["phi"] <= delta_o2
+    assert s["premise_all"] and s["phi_decreasing"]
+    # the v-dynamics are much faster than the w-dynamics: sqrt(k_v/m) / sqrt(k_w/I) >= 10
+    r = p.robots
+    assert math.sqrt(r["k_v"] / r["m"]) >= 10 * math.sqrt(r["k_w"] / r["inertia"])
+
+
+@pytest.mark.parametrize("name", ["fig4", "fig5"])
+def test_core_and_reference_agree_switch_by_switch(name):
+    core, ref = run(name, "core"), run(name, "reference")
+    np.testing.assert_array_equal(core.switches["k"], ref.switches["k"])
+    np.testing.assert_allclose(core.switches["phi"], ref.switches["phi"], rtol=1e-9)
+    assert core.summary["t_enter"].iloc[0] == ref.summary["t_enter"].iloc[0]
+
+
+@pytest.mark.parametrize("name", ["fig4", "fig5"])
+def test_counts_hold_for_other_steps_and_for_the_theorem_supervisor(name):
+    reference = run(name).switches
+    for overrides in ({"dt": 5e-4}, {"dt": 2e-3}, {"supervisor": "theorem"}):
+        other = run(name, **overrides)
+        np.testing.assert_allclose(other.switches["t"], reference["t"], atol=1e-12)
+        assert abs(other.summary["t_enter"].iloc[0] - run(name).summary["t_enter"].iloc[0]) <= 2e-3
+
+
+def test_rotating_enters_sooner_than_fig5_with_no_jump():
+    p, fig5 = presets.get("rotating"), run("fig5")
+    assert p.robots == presets.get("fig5").robots  # the same robot, gains and start
+    result = run("rotating", record_every=10)
+    s, tr = result.summary.iloc[0], result.trajectory
+    delta_o2 = p.robots["delta_o"] ** 2
+    t_fig5 = fig5.summary["t_enter"].iloc[0]
+    assert s["status"] == "ok" and s["t_enter"] < 0.7 * t_fig5  # measured 5.57 s against 9.13 s
+    # theta_ref never jumps: it moves at most omega_r * dt per step, and turns more than 2 pi
+    assert np.abs(np.diff(tr["theta_ref"])).max() <= p.settings["omega_r"] * 10 * p.settings["dt"] + 1e-12
+    assert s["theta_ref"] - p.robots["theta1"] > 2 * math.pi
+    # it halts once, at theta_1 + 2 pi n, inside L; theta follows and the robot stays in L
+    turns = (s["theta_ref"] - p.robots["theta1"]) / (2 * math.pi)
+    assert s["n_stop"] == 1 and s["t_stop"] >= s["t_enter"] and abs(turns - round(turns)) < 1e-9
+    assert abs(s["theta"] - s["theta_ref"]) < 1e-6
+    assert (tr.loc[tr["t"] >= s["t_enter"], "phi"] <= delta_o2).all()
+
+
+def test_rotating_decays_at_the_quasi_static_rate():
+    """With v fast and theta_ref turning at omega_r, (10) gives d(ln phi_v)/dt = -2 b omega_r^2/k_v."""
+    p = presets.get("rotating")
+    tr = run("rotating", record_every=10).trajectory
+    window = (tr["t"] >= 1.0) & (tr["t"] <= 4.5)
+    slope = np.polyfit(tr.loc[window, "t"], np.log(tr.loc[window, "phi"]), 1)[0]
+    expected = -2 * p.robots["b"] * p.settings["omega_r"] ** 2 / p.robots["k_v"]
+    assert slope == pytest.approx(expected, rel=0.02)
+
+
+def test_rotating_is_the_core_when_theta_ref_stands_still():
+    """A robot that starts in L, heading theta_1 with sigma = 1, never switches and never turns."""
+    robots = {**presets.get("fig5").robots, "x0": 0.05, "y0": 0.03, "theta0": -1.0, "w0": 0.5}
+    core = passwmr.simulate(robots, t_end=2.0, supervisor="dwell", record_every=20)
+    rot = rotating.simulate(robots, omega_r=3.0, t_end=2.0, record_every=20)
+    assert core.summary["n_switch"].iloc[0] == 0 and rot.summary["n_stop"].iloc[0] == 0
+    for c in ("x", "y", "theta", "v", "w"):
+        np.testing.assert_allclose(rot.trajectory[c], core.trajectory[c], rtol=1e-10, atol=1e-12)
+    assert (rot.trajectory["theta_ref"] == robots["theta1"]).all()
+
+
+def test_next_turn_and_theta_ref_at():
+    t1 = -math.pi / 2
+    assert rotating.next_turn(t1 + 6 * math.pi - 0.1, t1, 1.0) == pytest.approx(t1 + 6 * math.pi)
+    assert rotating.next_turn(t1 - 0.1, t1, -2.0) == pytest.approx(t1 - 2 * math.pi)
+    assert rotating.theta_ref_at(0.0, 2.0, 0.5, 1.0) == 0.5
+    assert rotating.theta_ref_at(0.0, -2.0, -np.inf, 1.0) == -2.0
+    with pytest.raises(passwmr.InvalidInputError, match=r"omega_r\[1\] = 0.0"):
+        rotating.simulate({"x0": 1.0, "y0": 0.0, "theta0": 0.0}, omega_r=[1.0, 0.0], t_end=0.1)
+
+
+def test_figure_command_writes_the_cm_bound_png(tmp_path):
+    assert main(["figure", "cm_bound", "--out", str(tmp_path)]) == 0
+    png = tmp_path / "cm_bound.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
