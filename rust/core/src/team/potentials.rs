@@ -1,0 +1,159 @@
+//! The team's navigation potentials of Sec. V: phi_bar_v(p_e) on positions and phi_bar_w(theta_e)
+//! on headings, each a sum of quadratic springs over the edges of a graph, and the geometry they
+//! induce in p_e space (the level sets and the switching submanifolds T_sigma).
+//!
+//! Robots are indexed 0..n in chain order; p_e = (p_1 - p_2, ..., p_{n-1} - p_n) is always the
+//! chain of consecutive differences (the paper's definition), whichever graph the potential uses.
+
+use std::f64::consts::PI;
+
+/// Which pairs of robots the springs join.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Graph {
+    /// Consecutive robots: phi = k/2 sum_k (q_k - q_{k+1})^2, a function of q_e alone.
+    Chain,
+    /// Every pair: phi = k/2 sum_{j<k} (q_j - q_k)^2, also a function of q_e.
+    Complete,
+}
+
+impl Graph {
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "chain" => Some(Self::Chain),
+            "complete" => Some(Self::Complete),
+            _ => None,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Chain => "chain",
+            Self::Complete => "complete",
+        }
+    }
+
+    /// Row k of the graph Laplacian applied to q: sum over the neighbours j of k of (q_k - q_j),
+    /// so that d/dq_k of (1/2) sum_edges (q_i - q_j)^2 is this.
+    pub fn laplacian_row(self, q: &[f64], k: usize) -> f64 {
+        match self {
+            Self::Chain => {
+                let before = if k > 0 { q[k] - q[k - 1] } else { 0.0 };
+                let after = if k + 1 < q.len() {
+                    q[k] - q[k + 1]
+                } else {
+                    0.0
+                };
+                before + after
+            }
+            Self::Complete => q
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != k)
+                .map(|(_, &qj)| q[k] - qj)
+                .sum(),
+        }
+    }
+
+    /// sum over the edges (i, j), i < j, of term(i, j).
+    fn edge_sum(self, n: usize, term: impl Fn(usize, usize) -> f64) -> f64 {
+        match self {
+            Self::Chain => (1..n).map(|j| term(j - 1, j)).sum(),
+            Self::Complete => (0..n)
+                .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+                .map(|(i, j)| term(i, j))
+                .sum(),
+        }
+    }
+
+    /// a_hi: the largest eigenvalue of the matrix A for which (1/2) sum_edges ||p_i - p_j||^2
+    /// = (1/2) p_e^T (A (x) I_2) p_e. Chain: A = I, so 1. Complete: A = n (E E^T)^{-1} with E
+    /// the chain's incidence, whose smallest eigenvalue is 2 - 2 cos(pi/n).
+    pub fn level_stiffness(self, n: usize) -> f64 {
+        match self {
+            Self::Chain => 1.0,
+            Self::Complete => n as f64 / (2.0 - 2.0 * (PI / n as f64).cos()),
+        }
+    }
+}
+
+/// phi_bar_v(p_e) with gain k_v and phi_bar_w(theta_e) with gain k_theta, on one graph.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Potentials {
+    pub graph: Graph,
+    pub k_v: f64,
+    pub k_theta: f64,
+}
+
+impl Potentials {
+    /// phi_bar_v = k_v/2 sum_edges ||p_i - p_j||^2.
+    pub fn phi_v(&self, x: &[f64], y: &[f64]) -> f64 {
+        let sum = self.graph.edge_sum(x.len(), |i, j| {
+            let (dx, dy) = (x[i] - x[j], y[i] - y[j]);
+            dx * dx + dy * dy
+        });
+        0.5 * self.k_v * sum
+    }
+
+    /// (d phi_bar_v/dx_k, d phi_bar_v/dy_k), the terms of (16).
+    pub fn grad_v(&self, x: &[f64], y: &[f64], k: usize) -> (f64, f64) {
+        (
+            self.k_v * self.graph.laplacian_row(x, k),
+            self.k_v * self.graph.laplacian_row(y, k),
+        )
+    }
+
+    /// phi_bar_w = k_theta/2 sum_edges (theta_i - theta_j)^2; angles are not wrapped, as in
+    /// the single robot's spring k_w (theta - theta_sigma).
+    pub fn phi_w(&self, theta: &[f64]) -> f64 {
+        let sum = self.graph.edge_sum(theta.len(), |i, j| {
+            let d = theta[i] - theta[j];
+            d * d
+        });
+        0.5 * self.k_theta * sum
+    }
+
+    /// d phi_bar_w / d theta_k, the term of (16).
+    pub fn grad_w(&self, theta: &[f64], k: usize) -> f64 {
+        self.k_theta * self.graph.laplacian_row(theta, k)
+    }
+}
+
+/// ||p_e||, the Euclidean norm of p_e in R^{2(n-1)}.
+pub fn p_e_norm(x: &[f64], y: &[f64]) -> f64 {
+    x.windows(2)
+        .zip(y.windows(2))
+        .map(|(x, y)| {
+            let (dx, dy) = (x[0] - x[1], y[0] - y[1]);
+            dx * dx + dy * dy
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// ||theta_e||, the Euclidean norm of theta_e in R^{n-1}.
+pub fn theta_e_norm(theta: &[f64]) -> f64 {
+    theta
+        .windows(2)
+        .map(|t| (t[0] - t[1]) * (t[0] - t[1]))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The Euclidean distance in p_e space from p_e to T_sigma.
+///
+/// For a connected graph, d phi_bar_v/dx c + d phi_bar_v/dy s = k_v L (x c + y s) vanishes iff
+/// every robot has the same projection on (c, s) = (cos theta_sigma, sin theta_sigma), i.e. iff
+/// every difference e_k = p_k - p_{k+1} is normal to (c, s). So T_sigma is the linear subspace
+/// {e_k . (c, s) = 0 for all k} of p_e space, the same for chain and complete graph, and the
+/// distance to it is ||(x_e c + y_e s)||, the norm of the n - 1 projections.
+pub fn dist_to_t_sigma(x: &[f64], y: &[f64], theta_sigma: f64) -> f64 {
+    let (sin, cos) = theta_sigma.sin_cos();
+    x.windows(2)
+        .zip(y.windows(2))
+        .map(|(x, y)| {
+            let p = (x[0] - x[1]) * cos + (y[0] - y[1]) * sin;
+            p * p
+        })
+        .sum::<f64>()
+        .sqrt()
+}
