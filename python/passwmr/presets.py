@@ -96,7 +96,7 @@ def _fig5() -> Preset:
         "sigma0": 1.0,
         "c_m": alpha,  # c_m = sqrt(2/k_v) (Sec. IV): the bound (15) is not > 0 for psi_o = 0
         "b": 220.0,  # fitted (docs/presets.md): the spec holds for b in [207.5, 230]; 220 puts
-        #              the crossing of delta_o^2 midway (in log phi) between the 9th and 10th switches
+        #              the crossing of delta_o^2 near the middle (in log phi) of the 9th dwell interval
         "k_w": 100.0,  # omega_w = 10 rad/s, half of fig4's: "the v-dynamics (8) much faster than
         "b_w": 20.0,  # that of w (9)" (Sec. IV); critically damped
         "tau_d": 1.0,  # dwell [s]: the slower heading settles a half turn to 1e-3 within it

@@ -52,7 +52,7 @@ def plot_series(traj, switches, robot, *, t_enter, kappa_max=None, title=None, r
         ax.plot([], [], color=_style.ENTER, lw=1.0, ls="--", label=label)
     ax.set_ylim(min(phi.min(), delta_o2) * 0.5, phi.max() * 2)
     ax.set_ylabel(r"$\varphi_v$ [J]")
-    ax.legend(loc="upper right", ncol=2)
+    ax.legend(loc="best", ncol=2)
 
     ax = axes[2]
     kappa = traj["kappa_v"].to_numpy()
@@ -64,7 +64,7 @@ def plot_series(traj, switches, robot, *, t_enter, kappa_max=None, title=None, r
         ax.semilogy(switches["t"], _positive(switches["kappa_v"], floor), "o", ms=2.6, color=_style.SWITCH)
     ax.set_ylim(floor, kappa.max() * 20)
     ax.set_ylabel(r"$\kappa_v$ [J]")
-    ax.legend(loc="center right", ncol=1)
+    ax.legend(loc="best", ncol=1)
 
     ax = axes[3]
     if rotating:
