@@ -77,7 +77,7 @@ def test_summarize_prints_the_measured_numbers(sweep_dir, capsys):
         assert re.search(rf"entered L\s+{sub['entered'].sum()} ", block)
         median = f"{np.quantile(sub['n_switch'], 0.5):.0f}"
         assert re.search(rf"n_switch(\s+\d+){{2}}\s+{median}\s", block)
-        bad = sub[sub["hypothesis_ok"] & ~sub["premise_all"]]
+        bad = sub[~sub["premise_all"]]  # the first group printed: all robots
         line = re.search(r"a switch without 1\)-2\) \(premise_all\)\s+(\d+)[^\n]*", block)
         assert int(line[1]) == len(bad)
         if len(bad):

@@ -61,7 +61,8 @@ def _axis(data: Dataset, column: str, bins: int = 10) -> Axis:
     if levels is not None:
         levels = np.unique(levels)
         index = np.searchsorted(levels, values)
-        return Axis(column, index, [f"{v:.3g}" for v in levels], levels, False)
+        log = bool(levels.min() > 0 and levels.max() >= 20 * levels.min())  # e.g. dwell times 0.05..2
+        return Axis(column, index, [f"{v:.3g}" for v in levels], levels, log)
     log = isinstance(entry, Distribution) and entry.dist == "loguniform"
     lo, hi = np.nanmin(values), np.nanmax(values)
     edges = np.geomspace(lo, hi, bins + 1) if log else np.linspace(lo, hi, bins + 1)

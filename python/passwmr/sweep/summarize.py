@@ -17,13 +17,15 @@ QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 def claims(robots: pd.DataFrame) -> pd.DataFrame:
     """Per group of robots: how many, and for each claim how many violate it and the first robot that does.
 
-    The groups: the robots whose hypotheses hold (hypothesis_ok), those of them whose switches all
+    The groups: every robot (Theorem 1 need not apply), the robots whose hypotheses hold
+    (hypothesis_ok), those of them whose switches all
     met conditions 1)-2) (premise_all: Theorem 1 applies in full), and those whose switches did
     not (the dwell practice outside the theorem).
     """
     ok = robots["hypothesis_ok"].to_numpy()
     premise = robots["premise_all"].to_numpy()
     groups = {
+        "all robots": np.ones(len(robots), dtype=bool),
         "hypotheses hold": ok,
         "and premise_all": ok & premise,
         "but not premise_all": ok & ~premise,
@@ -64,13 +66,15 @@ def arm_text(robots: pd.DataFrame) -> list[str]:
         "  quantiles           " + "  ".join(f"{f'{q:.0%}':>7s}" for q in QUANTILES),
         f"  n_switch            {_quantiles(robots['n_switch'], '7.0f')}",
         f"  t_enter [s]         {_quantiles(robots['t_enter'], '7.2f')}   ({never} never)",
-        "  Theorem 1 where its hypotheses hold (c_m > 0, c_m delta_o >= factor delta_m, decoupled):",
+        "  Theorem 1's claims (hypotheses hold: c_m > 0, c_m delta_o >= factor delta_m, decoupled):",
     ]
     for _, row in claims(robots).iterrows():
         total = int(row["robots"])
         lines.append(f"    {row['group']:<24s}{total:>7d} robots")
         for claim, phrase in (("premise_all", "a switch without 1)-2) (premise_all)"), *CLAIMS.items()):
-            if not total or (row["group"] != "hypotheses hold" and claim == "premise_all"):
+            if not total or (
+                row["group"] in ("and premise_all", "but not premise_all") and claim == "premise_all"
+            ):
                 continue
             bad = int(row[claim])
             example = f"   e.g. robot {int(row[f'{claim}_example'])}" if bad else ""
