@@ -5,6 +5,7 @@ use nalgebra::{DVector, Vector2};
 
 use crate::control::Gains;
 use crate::model::{Plant, State};
+use crate::real::Real;
 use crate::team::potentials::Potentials;
 
 /// Index of the blocks of a team's state, which is coordinate-major: component c of robot k is
@@ -26,12 +27,19 @@ pub struct TeamLaw {
 }
 
 impl TeamLaw {
-    /// u_k = (u_v, u_w) of robot k: (6) with its second term replaced by (16).
-    pub fn u(&self, s: &DVector<f64>, k: usize, theta_sigma: f64) -> Vector2<f64> {
+    /// u_k = (u_v, u_w) of robot k: (6) with its second term replaced by (16); `heading` is
+    /// (sin theta_k, cos theta_k).
+    pub fn u(
+        &self,
+        s: &DVector<f64>,
+        k: usize,
+        theta_sigma: f64,
+        heading: (f64, f64),
+    ) -> Vector2<f64> {
         let [x, y, theta, v, w] = blocks(s);
         let (gx, gy) = self.potentials.grad_v(x, y, k);
         let gw = self.potentials.grad_w(theta, k);
-        let (sin, cos) = theta[k].sin_cos();
+        let (sin, cos) = heading;
         let g = &self.gains;
         let feedback = Vector2::new(
             g.b * v[k] + gx * cos + gy * sin,
@@ -51,7 +59,9 @@ impl TeamLaw {
         let mut out = DVector::zeros(5 * n);
         for (k, plant) in self.plants.iter().enumerate() {
             let state = State::from([x[k], y[k], theta[k], v[k], w[k]]);
-            let ds = plant.derivative(&state, self.u(s, k, theta_sigma));
+            // The model's sin/cos, as for single robots.
+            let heading = Real::sin_cos(theta[k]);
+            let ds = plant.derivative_with(&state, self.u(s, k, theta_sigma, heading), heading);
             for (c, value) in ds.iter().enumerate() {
                 out[c * n + k] = *value;
             }
