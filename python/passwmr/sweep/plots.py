@@ -1,7 +1,8 @@
 """Figures of a sweep (matplotlib, Agg backend), one PNG each:
 
-- heatmap.png: over two swept columns, per arm, the median switch count, the fraction of robots
-  whose switches all met conditions 1)-2) (premise_all) and the fraction that settled;
+- heatmap.png: over two swept columns, per arm, the median switch count, the fractions of robots
+  whose switches all met conditions 1)-2) (premise_all), whose phi_v decreased from switch to
+  switch outside L (phi_decreasing), and that settled;
 - profile.png: the same quantities against the first of the two columns (median and quartiles),
   with the bound (15) on c_m on a second axis when it varies;
 - phi_vs_ratio.png: final phi_v/delta_o^2 against ratio_min/c_m, log axes: right of 1 the switches
@@ -34,6 +35,7 @@ LABELS = {
 METRICS = (
     ("n_switch", "median switch count", "median", "viridis"),
     ("premise_all", "fraction premise_all (1)-2) at every switch)", "mean", "RdYlGn"),
+    ("phi_decreasing", "fraction phi_v decreasing at switches", "mean", "RdYlGn"),
     ("settled", "fraction settled at t_end", "mean", "RdYlGn"),
 )
 ARM_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
@@ -88,7 +90,7 @@ def heatmap(data: Dataset, x: str, y: str, path: Path) -> None:
     ax_x, ax_y = _axis(data, x), _axis(data, y)
     arms = list(_arms(data))
     fig, axes = plt.subplots(
-        len(arms), len(METRICS), figsize=(4.6 * len(METRICS), 3.6 * len(arms) + 0.6), squeeze=False,
+        len(arms), len(METRICS), figsize=(4.4 * len(METRICS), 3.6 * len(arms) + 0.6), squeeze=False,
         constrained_layout=True,
     )  # fmt: skip
     frame = pd.DataFrame({"ix": ax_x.index, "iy": ax_y.index})
