@@ -179,3 +179,15 @@ def test_resume_after_sigkill_gives_the_uninterrupted_dataset(tmp_path):
     expected = load(whole)
     pd.testing.assert_frame_equal(resumed.robots, expected.robots, check_exact=True)
     pd.testing.assert_frame_equal(resumed.switches, expected.switches, check_exact=True)
+
+
+@pytest.mark.parametrize("reader", ["duckdb", "polars"])
+def test_duckdb_and_polars_read_the_dataset(reference, reader):
+    module = pytest.importorskip(reader)
+    glob = str(reference.root / "robots" / "*.parquet")
+    if reader == "duckdb":
+        rows = module.sql(f"select count(*), sum(n_switch) from read_parquet('{glob}')").fetchall()[0]
+    else:
+        frame = module.read_parquet(glob)
+        rows = (frame.height, int(frame["n_switch"].sum()))
+    assert rows == (len(reference.robots), int(reference.robots["n_switch"].sum()))
