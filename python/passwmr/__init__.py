@@ -11,6 +11,7 @@ from ._result import Result
 from ._robots import COLUMNS, DEFAULTS, REQUIRED
 from ._simulate import simulate
 from .errors import InvalidInputError, PasswmrError
+from .sweep import load
 
 __version__ = _core.__version__
 
@@ -27,5 +28,6 @@ __all__ = [
     "Result",
     "__version__",
     "cm_bound",
+    "load",
     "simulate",
 ]
