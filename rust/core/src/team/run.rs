@@ -12,7 +12,8 @@ use crate::team::control::{TeamLaw, blocks};
 use crate::team::params::Team;
 use crate::team::potentials::{dist_to_t_sigma, p_e_norm, theta_e_norm};
 
-/// How often, in steps, a run looks at the cancel flag.
+/// A run looks at the cancel flag every this many robot-steps (n robots: every ~4096/n steps,
+/// so that Ctrl-C stays prompt for large teams too).
 const CANCEL_POLL: u64 = 4096;
 
 /// The team-wide quantities of one state.
@@ -160,8 +161,9 @@ pub fn run_team(team: &Team, settings: &Settings, cancel: &AtomicBool) -> Option
         trajectory.push(sample(0, &s, sigma));
     }
 
+    let poll = (CANCEL_POLL / team.n() as u64).max(1);
     for k in 1..=settings.n_steps() {
-        if k % CANCEL_POLL == 0 && cancel.load(Ordering::Relaxed) {
+        if k % poll == 0 && cancel.load(Ordering::Relaxed) {
             return None;
         }
         let theta_sigma = team.theta_sigma(sigma);
