@@ -12,6 +12,7 @@ from ._robots import COLUMNS, DEFAULTS, REQUIRED
 from ._simulate import simulate
 from .errors import InvalidInputError, PasswmrError
 from .sweep import load
+from .team import TeamResult, simulate_team
 
 __version__ = _core.__version__
 
@@ -26,8 +27,10 @@ __all__ = [
     "InvalidInputError",
     "PasswmrError",
     "Result",
+    "TeamResult",
     "__version__",
     "cm_bound",
     "load",
     "simulate",
+    "simulate_team",
 ]

@@ -3,9 +3,20 @@
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["COLUMNS", "__version__", "_after_fork", "cm_bound", "simulate", "validate"]
+__all__ = [
+    "COLUMNS",
+    "TEAM_COLUMNS",
+    "__version__",
+    "_after_fork",
+    "cm_bound",
+    "simulate",
+    "simulate_team",
+    "validate",
+    "validate_team",
+]
 
 COLUMNS: list[str]
+TEAM_COLUMNS: list[str]
 __version__: str
 
 _Columns = dict[str, npt.NDArray[np.float64]]
@@ -38,3 +49,24 @@ def cm_bound(
     delta_m: npt.NDArray[np.float64],
 ) -> npt.NDArray[np.float64]: ...
 def _after_fork() -> None: ...
+def simulate_team(
+    columns: _Columns,
+    graph: str,
+    dt: float,
+    t_end: float,
+    supervisor: str,
+    decouple: bool,
+    log_switches: int,
+    record_every: int | None,
+    threads: int | None,
+) -> tuple[_Table, _Table, _Table, _Table | None, _Table | None]: ...
+def validate_team(
+    columns: _Columns,
+    graph: str,
+    dt: float,
+    t_end: float,
+    supervisor: str,
+    log_switches: int,
+    record_every: int | None,
+    threads: int | None,
+) -> None: ...

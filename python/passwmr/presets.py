@@ -123,7 +123,13 @@ def _rotating() -> Preset:
                   robots, settings, simulator="rotating")  # fmt: skip
 
 
-_BUILDERS = {"fig4": _fig4, "fig5": _fig5, "rotating": _rotating}
+def _fig6():
+    from .team.presets import fig6  # Sec. V: a team, run by passwmr.simulate_team
+
+    return fig6()
+
+
+_BUILDERS = {"fig4": _fig4, "fig5": _fig5, "rotating": _rotating, "fig6": _fig6}
 
 
 def names() -> list[str]:
@@ -131,7 +137,7 @@ def names() -> list[str]:
     return list(_BUILDERS)
 
 
-def get(name: str) -> Preset:
+def get(name: str) -> Preset:  # fig6 is a team preset (passwmr.team.presets.TeamPreset)
     """A fresh Preset (its dictionaries may be changed freely)."""
     try:
         return _BUILDERS[name]()
