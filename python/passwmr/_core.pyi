@@ -31,6 +31,7 @@ def simulate(
     log_switches: int,
     record_every: int | None,
     threads: int | None,
+    controller: str = "switching",
 ) -> tuple[_Table, _Table, _Table | None]: ...
 def validate(
     columns: _Columns,
@@ -40,6 +41,7 @@ def validate(
     log_switches: int,
     record_every: int | None,
     threads: int | None,
+    controller: str = "switching",
 ) -> None: ...
 def cm_bound(
     k_v: npt.NDArray[np.float64],

@@ -9,7 +9,7 @@ import pandas as pd
 SUMMARY_OUTPUTS = (
     "x", "y", "theta", "v", "w", "sigma", "phi", "kappa_v", "n_switch", "n_switch_inside",
     "t_last_switch", "t_enter", "c_m", "kappa_max", "phi_decreasing", "premise_all", "ratio_min",
-    "status",
+    "effort", "status",
 )  # fmt: skip
 SWITCH_COLUMNS = (
     "robot", "i", "k", "t", "sigma", "x", "y", "phi", "kappa_v", "dist", "ratio", "premise",

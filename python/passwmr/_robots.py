@@ -35,6 +35,24 @@ DEFAULTS: dict[str, float] = {
     "c_m": math.nan,
     "x_d": 0.0,
     "y_d": 0.0,
+    # Robustness options (docs/semantics.md), each off at its default.
+    "m_hat": math.nan,  # the controller's estimates; NaN: the true value
+    "inertia_hat": math.nan,
+    "d_hat": math.nan,
+    "tau_max": math.inf,  # wheel-torque limit; inf: none
+    "wheel_r": 0.1,  # wheel radius r and half-width c of Sec. II (used with tau_max)
+    "wheel_c": 0.2,
+    "noise_x": 0.0,  # sensor-noise standard deviations
+    "noise_y": 0.0,
+    "noise_theta": 0.0,
+    "noise_v": 0.0,
+    "noise_w": 0.0,
+    "noise_seed": 0.0,  # the robot's noise stream
+    "t_c": 0.0,  # control period; 0: continuous
+    "k_rho": 1.0,  # gains of the baseline, controller="polar"
+    "k_alpha": 3.0,
+    "k_beta": 2.0,
+    "k_inner": 20.0,
 }
 
 COLUMNS: tuple[str, ...] = REQUIRED + tuple(DEFAULTS)

@@ -17,6 +17,7 @@ def simulate(
     log_switches: int = 64,
     record_every: int | None = None,
     threads: int | None = None,
+    controller: str = "switching",
 ) -> Result:
     """Integrate every robot of `robots` under the control law (6) and the chosen supervisor.
 
@@ -24,11 +25,13 @@ def simulate(
     broadcast); see `passwmr.COLUMNS` and `passwmr.DEFAULTS`. `supervisor` is "theorem"
     (conditions 1)-3) of Theorem 1 plus the dwell tau_d) or "dwell" (condition 3) and the dwell,
     as in the paper's simulations). `threads=None` uses every core; the results do not depend
-    on it. docs/semantics.md defines every output column.
+    on it. `controller="polar"` runs the baseline (a polar posture law with an inner velocity
+    loop) instead of the switching law. docs/semantics.md defines every output column and the
+    robustness options (estimates, torque limit, sensor noise, sampled-data control).
     """
     columns = to_columns(robots)
     summary, switches, trajectory = _core.simulate(
         columns, float(dt), float(t_end), str(supervisor), bool(decouple),
-        int(log_switches), record_every, threads,
+        int(log_switches), record_every, threads, str(controller),
     )  # fmt: skip
     return build(columns, summary, switches, trajectory)

@@ -19,7 +19,10 @@ pub struct Gains<T = f64> {
 /// coupling of (4)-(5) acts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlLaw<T = f64> {
+    /// The plant being driven.
     pub plant: Plant<T>,
+    /// The controller's model of it (m_hat, d_hat): the decoupling term uses these.
+    pub estimate: Plant<T>,
     pub gains: Gains<T>,
     pub potential: Quadratic<T>,
     pub decouple: bool,
@@ -37,7 +40,7 @@ impl<T: Real> ControlLaw<T> {
             g.b_w * s[W] + g.k_w * (s[THETA] - theta_sigma),
         );
         if self.decouple {
-            self.plant.coriolis(s[V], s[W]) - feedback
+            self.estimate.coriolis(s[V], s[W]) - feedback
         } else {
             -feedback
         }

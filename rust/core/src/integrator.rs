@@ -25,8 +25,19 @@ pub fn rk4_step<T: Real, const N: usize>(
     s: &SVector<T, N>,
     dt: f64,
 ) -> SVector<T, N> {
-    let half = T::splat(0.5 * dt);
     let k1 = f.eval(s);
+    rk4_step_from(f, s, k1, dt)
+}
+
+/// One RK4 step whose first stage k1 = f(s) the caller has already evaluated.
+#[inline(always)]
+pub fn rk4_step_from<T: Real, const N: usize>(
+    f: impl VectorField<T, N>,
+    s: &SVector<T, N>,
+    k1: SVector<T, N>,
+    dt: f64,
+) -> SVector<T, N> {
+    let half = T::splat(0.5 * dt);
     let k2 = f.eval(&(s + k1 * half));
     let k3 = f.eval(&(s + k2 * half));
     let k4 = f.eval(&(s + k3 * T::splat(dt)));

@@ -2,9 +2,12 @@
 //! stabilization of a wheeled mobile robot: plant (1)-(2), control law (6), the supervisor of
 //! Theorem 1, fixed-step RK4, and a batch runner over many robots. No Python here.
 
+pub mod actuator;
+pub mod baseline;
 pub mod batch;
 pub mod bounds;
 pub mod control;
+pub mod drive;
 pub mod error;
 pub mod integrator;
 pub mod model;
@@ -12,11 +15,12 @@ pub mod params;
 pub mod potential;
 pub mod real;
 pub mod run;
+pub mod sensor;
 pub mod supervisor;
 pub mod team;
 
 pub use batch::{Kernel, run_batch, run_batch_with};
 pub use error::Error;
-pub use params::{COLUMNS, Robot, Settings, robots_from_columns};
+pub use params::{COLUMNS, Controller, Robot, Settings, robots_from_columns};
 pub use run::{Outcome, RobotRun, Sample, Status, SwitchRecord, run_robot};
 pub use supervisor::SupervisorKind;

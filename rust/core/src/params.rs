@@ -1,23 +1,111 @@
 //! The per-robot input columns, their validation, and the run-wide settings.
 
+use crate::actuator::Wheels;
+use crate::baseline::PolarGains;
 use crate::bounds::{cm_bound, kappa_max};
 use crate::control::{ControlLaw, Gains};
 use crate::error::Error;
 use crate::model::{Plant, State};
 use crate::potential::Quadratic;
+use crate::sensor::Sensor;
 use crate::supervisor::{Supervisor, SupervisorKind};
 
-/// The input columns, in the order the binding passes them.
-pub const COLUMNS: [&str; 21] = [
-    "x0", "y0", "theta0", "v0", "w0", "sigma0", "m", "inertia", "d", "b", "k_v", "b_w", "k_w",
-    "theta1", "theta2", "delta_o", "delta_m", "tau_d", "c_m", "x_d", "y_d",
+/// The input columns, in the order the binding passes them: the paper's, then the robustness
+/// options (docs/semantics.md), each off at its default.
+pub const COLUMNS: [&str; 38] = [
+    "x0",
+    "y0",
+    "theta0",
+    "v0",
+    "w0",
+    "sigma0",
+    "m",
+    "inertia",
+    "d",
+    "b",
+    "k_v",
+    "b_w",
+    "k_w",
+    "theta1",
+    "theta2",
+    "delta_o",
+    "delta_m",
+    "tau_d",
+    "c_m",
+    "x_d",
+    "y_d",
+    "m_hat",
+    "inertia_hat",
+    "d_hat",
+    "tau_max",
+    "wheel_r",
+    "wheel_c",
+    "noise_x",
+    "noise_y",
+    "noise_theta",
+    "noise_v",
+    "noise_w",
+    "noise_seed",
+    "t_c",
+    "k_rho",
+    "k_alpha",
+    "k_beta",
+    "k_inner",
 ];
 
-/// Columns that must be > 0, and those that must be >= 0.
-const POSITIVE: [&str; 8] = [
-    "m", "inertia", "b", "k_v", "b_w", "k_w", "delta_o", "delta_m",
+/// Columns that must be > 0, and those that must be >= 0 (NaN passes where it is allowed).
+const POSITIVE: [&str; 17] = [
+    "m",
+    "inertia",
+    "b",
+    "k_v",
+    "b_w",
+    "k_w",
+    "delta_o",
+    "delta_m",
+    "m_hat",
+    "inertia_hat",
+    "tau_max",
+    "wheel_r",
+    "wheel_c",
+    "k_rho",
+    "k_alpha",
+    "k_beta",
+    "k_inner",
 ];
-const NON_NEGATIVE: [&str; 2] = ["d", "tau_d"];
+const NON_NEGATIVE: [&str; 10] = [
+    "d",
+    "tau_d",
+    "d_hat",
+    "noise_x",
+    "noise_y",
+    "noise_theta",
+    "noise_v",
+    "noise_w",
+    "noise_seed",
+    "t_c",
+];
+/// Columns where NaN means "the default of the model" (c_m: the bound (15); hats: the truth).
+const NAN_ALLOWED: [&str; 4] = ["c_m", "m_hat", "inertia_hat", "d_hat"];
+
+/// Which controller drives the robots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Controller {
+    /// The passivity-based switching law (6) with its supervisor.
+    Switching,
+    /// The baseline: the polar posture law with an inner velocity loop (baseline.rs).
+    Polar,
+}
+
+impl Controller {
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "switching" => Some(Self::Switching),
+            "polar" => Some(Self::Polar),
+            _ => None,
+        }
+    }
+}
 
 /// Run-wide settings of a batch.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,6 +113,7 @@ pub struct Settings {
     pub dt: f64,
     pub t_end: f64,
     pub supervisor: SupervisorKind,
+    pub controller: Controller,
     pub decouple: bool,
     /// Keep at most this many switches of each robot in the log.
     pub log_switches: usize,
@@ -79,6 +168,13 @@ pub struct Robot {
     pub tau_d: f64,
     /// c_m as used: the input, or the bound (15); NaN when neither is positive (dwell only).
     pub c_m: f64,
+    /// The controller's model of the plant: m_hat, inertia_hat, d_hat resolved.
+    pub estimate: Plant,
+    pub wheels: Wheels,
+    pub sensor: Sensor,
+    /// The control period in steps; 0 for continuous control.
+    pub n_c: u64,
+    pub polar: PolarGains,
 }
 
 impl Robot {
@@ -89,20 +185,23 @@ impl Robot {
     pub fn control_law(&self, decouple: bool) -> ControlLaw {
         ControlLaw {
             plant: self.plant,
+            estimate: self.estimate,
             gains: self.gains,
             potential: self.potential,
             decouple,
         }
     }
 
+    /// Condition 1)'s threshold with the true mass (as Theorem 1 states it).
     pub fn kappa_max(&self) -> f64 {
         kappa_max(self.gains.b, self.c_m, self.delta_o, self.plant.m)
     }
 
+    /// The supervisor as the controller runs it: its threshold uses the estimate m_hat.
     pub fn supervisor(&self, kind: SupervisorKind, dt: f64) -> Supervisor {
         Supervisor {
             kind,
-            kappa_max: self.kappa_max(),
+            kappa_max: kappa_max(self.gains.b, self.c_m, self.delta_o, self.estimate.m),
             level: self.delta_o * self.delta_o,
             delta_m: self.delta_m,
             n_d: (self.tau_d / dt).round() as u64,
@@ -140,8 +239,9 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
                     reason: reason.to_string(),
                 })
             };
-            let finite = value.is_finite() || (*name == "c_m" && value.is_nan());
-            if !finite {
+            let nan_ok = value.is_nan() && NAN_ALLOWED.contains(name);
+            let inf_ok = *name == "tau_max" && value == f64::INFINITY;
+            if !(value.is_finite() || nan_ok || inf_ok) {
                 return fail("must be finite");
             }
             if POSITIVE.contains(name) && value <= 0.0 {
@@ -155,6 +255,12 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
             }
             if *name == "c_m" && value <= 0.0 {
                 return fail("c_m of (13) must be > 0 (or NaN for the bound (15))");
+            }
+            if *name == "noise_seed" && (value.fract() != 0.0 || value >= 2f64.powi(53)) {
+                return fail("the noise seed must be a whole number in [0, 2^53)");
+            }
+            if *name == "t_c" && value > 0.0 && value < settings.dt * (1.0 - 1e-9) {
+                return fail("the control period must be 0 (continuous) or >= dt");
             }
         }
     }
@@ -183,19 +289,52 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
                 delta_o: get("delta_o"),
                 delta_m: get("delta_m"),
                 tau_d: get("tau_d"),
-                c_m: resolve_c_m(i, get, settings.supervisor)?,
+                c_m: resolve_c_m(i, get, settings)?,
+                estimate: Plant {
+                    m: or_truth(get("m_hat"), get("m")),
+                    inertia: or_truth(get("inertia_hat"), get("inertia")),
+                    d: or_truth(get("d_hat"), get("d")),
+                },
+                wheels: Wheels {
+                    r: get("wheel_r"),
+                    c: get("wheel_c"),
+                    tau_max: get("tau_max"),
+                },
+                sensor: Sensor::new(
+                    [
+                        get("noise_x"),
+                        get("noise_y"),
+                        get("noise_theta"),
+                        get("noise_v"),
+                        get("noise_w"),
+                    ],
+                    get("noise_seed") as u64,
+                ),
+                n_c: (get("t_c") / settings.dt).round() as u64,
+                polar: PolarGains {
+                    k_rho: get("k_rho"),
+                    k_alpha: get("k_alpha"),
+                    k_beta: get("k_beta"),
+                    k_inner: get("k_inner"),
+                },
             };
             Ok(robot)
         })
         .collect()
 }
 
+/// An estimate, or the true value where it is NaN.
+fn or_truth(estimate: f64, truth: f64) -> f64 {
+    if estimate.is_nan() { truth } else { estimate }
+}
+
 /// c_m as given, or the bound (15) when the column is NaN.
-fn resolve_c_m(
-    robot: usize,
-    get: impl Fn(&str) -> f64,
-    kind: SupervisorKind,
-) -> Result<f64, Error> {
+fn resolve_c_m(robot: usize, get: impl Fn(&str) -> f64, settings: &Settings) -> Result<f64, Error> {
+    // The baseline runs no supervisor: nothing needs c_m then.
+    let kind = match settings.controller {
+        Controller::Switching => settings.supervisor,
+        Controller::Polar => SupervisorKind::Dwell,
+    };
     let given = get("c_m");
     if !given.is_nan() {
         return Ok(given);

@@ -27,8 +27,13 @@ pub trait Real:
     fn sin_cos(self) -> (Self, Self);
     fn abs(self) -> Self;
     fn sqrt(self) -> Self;
+    fn min(self, other: Self) -> Self;
+    fn max(self, other: Self) -> Self;
+    fn atan2(self, x: Self) -> Self;
     fn le(self, other: Self) -> Self::Mask;
     fn is_finite(self) -> Self::Mask;
+    /// `a` where the mask is set, else `b`.
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -51,8 +56,24 @@ impl Real for f64 {
         f64::sqrt(self)
     }
     #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        f64::min(self, other)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        f64::max(self, other)
+    }
+    #[inline(always)]
+    fn atan2(self, x: Self) -> Self {
+        f64::atan2(self, x)
+    }
+    #[inline(always)]
     fn le(self, other: Self) -> bool {
         self <= other
+    }
+    #[inline(always)]
+    fn select(mask: bool, a: Self, b: Self) -> Self {
+        if mask { a } else { b }
     }
     #[inline(always)]
     fn is_finite(self) -> bool {
@@ -143,6 +164,22 @@ impl<const L: usize> Real for Lanes<L> {
     #[inline(always)]
     fn sqrt(self) -> Self {
         self.map(f64::sqrt)
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        self.zip(other, f64::min)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        self.zip(other, f64::max)
+    }
+    #[inline(always)]
+    fn atan2(self, x: Self) -> Self {
+        self.zip(x, f64::atan2)
+    }
+    #[inline(always)]
+    fn select(mask: [bool; L], a: Self, b: Self) -> Self {
+        Self::from_fn(|i| if mask[i] { a.0[i] } else { b.0[i] })
     }
     #[inline(always)]
     fn le(self, other: Self) -> [bool; L] {

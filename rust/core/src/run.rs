@@ -4,12 +4,17 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use crate::control::{ClosedLoop, ControlLaw, Gains};
-use crate::integrator::rk4_step;
-use crate::model::{Plant, State, V, X, Y};
-use crate::params::{Robot, Settings};
+use nalgebra::Vector2;
+
+use crate::actuator::Wheels;
+use crate::baseline::{PolarGains, PolarLaw};
+use crate::control::{ControlLaw, Gains};
+use crate::drive::{Drive, Options};
+use crate::integrator::rk4_step_from;
+use crate::model::{Plant, State, THETA, V, X, Y};
+use crate::params::{Controller, Robot, Settings};
 use crate::potential::Quadratic;
-use crate::real::{Lanes, sin_cos};
+use crate::real::{Lanes, Real, sin_cos};
 use crate::supervisor::Supervisor;
 
 /// How often, in steps, a run looks at the cancel flag.
@@ -48,6 +53,8 @@ pub struct Outcome {
     pub phi_decreasing: bool,
     pub premise_all: bool,
     pub ratio_min: f64,
+    /// The integral of u_v^2 + u_w^2 over the run (the input the plant received).
+    pub effort: f64,
     pub status: Status,
 }
 
@@ -107,6 +114,7 @@ struct Books {
     phi_decreasing: bool,
     premise_all: bool,
     ratio_min: f64,
+    effort: f64,
     status: Status,
     /// The state where a diverged run stopped.
     stopped_at: Option<State>,
@@ -125,6 +133,13 @@ fn lane_state<const L: usize>(s: &State<Lanes<L>>, i: usize) -> State {
     State::from_fn(|j, _| s[j].0[i])
 }
 
+/// The pack's measurement error at measurement j of lane i, into lane i of `error`.
+fn measure<const L: usize>(error: &mut State<Lanes<L>>, robot: &Robot, i: usize, j: u64) {
+    for (c, n) in robot.sensor.error(j).into_iter().enumerate() {
+        error[c].0[i] = n;
+    }
+}
+
 /// Run up to L robots together over [0, t_end]; None if `cancel` was raised meanwhile.
 /// Inlined into each CPU-feature variant of the batch runner, so that its lane loops are
 /// compiled for that instruction set.
@@ -137,30 +152,64 @@ pub fn run_pack<const L: usize>(
     let n = robots.len().min(L);
     let robot = |i: usize| robots.get(i).unwrap_or(&robots[0]);
     let dt = settings.dt;
+    let plant = Plant {
+        m: gather(robots, |r| r.plant.m),
+        inertia: gather(robots, |r| r.plant.inertia),
+        d: gather(robots, |r| r.plant.d),
+    };
+    let estimate = Plant {
+        m: gather(robots, |r| r.estimate.m),
+        inertia: gather(robots, |r| r.estimate.inertia),
+        d: gather(robots, |r| r.estimate.d),
+    };
+    let potential = Quadratic {
+        k_v: gather(robots, |r| r.potential.k_v),
+        x_d: gather(robots, |r| r.potential.x_d),
+        y_d: gather(robots, |r| r.potential.y_d),
+    };
     let law = ControlLaw {
-        plant: Plant {
-            m: gather(robots, |r| r.plant.m),
-            inertia: gather(robots, |r| r.plant.inertia),
-            d: gather(robots, |r| r.plant.d),
-        },
+        plant,
+        estimate,
         gains: Gains {
             b: gather(robots, |r| r.gains.b),
             b_w: gather(robots, |r| r.gains.b_w),
             k_w: gather(robots, |r| r.gains.k_w),
         },
-        potential: Quadratic {
-            k_v: gather(robots, |r| r.potential.k_v),
-            x_d: gather(robots, |r| r.potential.x_d),
-            y_d: gather(robots, |r| r.potential.y_d),
-        },
+        potential,
         decouple: settings.decouple,
     };
-    let (plant, potential) = (law.plant, law.potential);
+    let baseline = PolarLaw {
+        gains: PolarGains {
+            k_rho: gather(robots, |r| r.polar.k_rho),
+            k_alpha: gather(robots, |r| r.polar.k_alpha),
+            k_beta: gather(robots, |r| r.polar.k_beta),
+            k_inner: gather(robots, |r| r.polar.k_inner),
+        },
+        estimate,
+        x_d: potential.x_d,
+        y_d: potential.y_d,
+        theta_d: gather(robots, |r| r.theta[0]),
+    };
+    let wheels = Wheels {
+        r: gather(robots, |r| r.wheels.r),
+        c: gather(robots, |r| r.wheels.c),
+        tau_max: gather(robots, |r| r.wheels.tau_max),
+    };
+    let polar = settings.controller == Controller::Polar;
+    let n_c: [u64; L] = std::array::from_fn(|i| robot(i).n_c);
+    let options = Options {
+        noisy: robots.iter().any(|r| r.sensor.is_noisy()),
+        sampled: n_c.iter().any(|&p| p > 0),
+        saturating: robots.iter().any(|r| r.wheels.tau_max.is_finite()),
+        polar,
+    };
+    let mismatched = robots.iter().any(|r| r.estimate != r.plant);
     let mut s: State<Lanes<L>> = State::from_fn(|j, _| gather(robots, |r| r.initial[j]));
 
     // What the step loop reads and writes every step, per lane.
     let supervisor: [Supervisor; L] =
         std::array::from_fn(|i| robot(i).supervisor(settings.supervisor, dt));
+    let kappa_max_true: [f64; L] = std::array::from_fn(|i| robot(i).kappa_max());
     let mut sigma: [u8; L] = std::array::from_fn(|i| robot(i).sigma0);
     let mut k_last = [0u64; L];
     let phi0 = potential.phi_v(s[X], s[Y]);
@@ -182,6 +231,7 @@ pub fn run_pack<const L: usize>(
                 phi_decreasing: true,
                 premise_all: true,
                 ratio_min: f64::NAN,
+                effort: 0.0,
                 status: Status::Ok,
                 stopped_at: None,
                 switches: Vec::new(),
@@ -189,9 +239,29 @@ pub fn run_pack<const L: usize>(
             }
         })
         .collect();
+    let normal_of = |books: &[Books], i: usize, sigma: u8| books[i].normals[usize::from(sigma - 1)];
     let mut theta_sigma = Lanes::<L>::from_fn(|i| robot(i).theta_sigma(sigma[i]));
-    let mut normal_cos = Lanes::<L>::from_fn(|i| books[i].normals[usize::from(sigma[i] - 1)].0);
-    let mut normal_sin = Lanes::<L>::from_fn(|i| books[i].normals[usize::from(sigma[i] - 1)].1);
+    let mut normal_cos = Lanes::<L>::from_fn(|i| normal_of(&books, i, sigma[i]).0);
+    let mut normal_sin = Lanes::<L>::from_fn(|i| normal_of(&books, i, sigma[i]).1);
+
+    let mut drive = Drive {
+        law: &law,
+        baseline: &baseline,
+        wheels: &wheels,
+        options,
+        theta_sigma,
+        error: State::from_element(Lanes::splat(0.0)),
+        sampled: std::array::from_fn(|i| n_c[i] > 0),
+        held: Vector2::from_element(Lanes::splat(0.0)),
+    };
+    if options.noisy {
+        for i in 0..n {
+            measure(&mut drive.error, robot(i), i, 0);
+        }
+    }
+    if options.sampled {
+        drive.held = drive.control(&s, s[THETA].sin_cos());
+    }
 
     let record = |i: usize, k: u64, s: State, sigma: u8| Sample {
         k,
@@ -209,18 +279,35 @@ pub fn run_pack<const L: usize>(
         }
     }
 
+    let mut effort = Lanes::<L>::splat(0.0);
     for k in 1..=settings.n_steps() {
         if k % CANCEL_POLL == 0 && cancel.load(Ordering::Relaxed) {
             return None;
         }
-        let field = ClosedLoop {
-            law: &law,
-            theta_sigma,
-        };
-        s = rk4_step(field, &s, dt);
+        drive.theta_sigma = theta_sigma;
+        let (k1, u1) = drive.first_stage(&s);
+        effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
+        s = rk4_step_from(drive, &s, k1, dt);
+
+        // Measurement instants: every step, or every n_c steps where the control is sampled.
+        let instant: [bool; L] = std::array::from_fn(|i| n_c[i] == 0 || k % n_c[i] == 0);
+        if options.noisy {
+            for i in (0..n).filter(|&i| instant[i]) {
+                let j = k.checked_div(n_c[i]).unwrap_or(k); // the measurement index
+                measure(&mut drive.error, robot(i), i, j);
+            }
+        }
         let phi = potential.phi_v(s[X], s[Y]);
         let kappa_v = plant.kappa_v(s[V]);
         let dist = potential.dist_along(s[X], s[Y], (normal_cos, normal_sin));
+        // What the supervisor sees: the measured state, and kappa_v with m_hat.
+        let (phi_seen, kappa_seen, dist_seen) = if options.noisy {
+            let y = s + drive.error;
+            let seen = potential.dist_along(y[X], y[Y], (normal_cos, normal_sin));
+            (potential.phi_v(y[X], y[Y]), estimate.kappa_v(y[V]), seen)
+        } else {
+            (phi, estimate.kappa_v(s[V]), dist)
+        };
 
         // The common case is branch-free over the lanes; a lane that switches, stops being
         // finite or crosses the boundary of L_{delta_o^2} takes the slow path below.
@@ -234,10 +321,19 @@ pub fn run_pack<const L: usize>(
                 finite[i] &= c.0[i].is_finite();
             }
             now_inside[i] = phi.0[i] <= supervisor[i].level;
-            let decision =
-                supervisor[i].decide(k - k_last[i], sigma[i], phi.0[i], kappa_v.0[i], dist.0[i]);
-            switch[i] = decision.switch;
-            premise[i] = decision.premise;
+            let decision = supervisor[i].decide(
+                k - k_last[i],
+                sigma[i],
+                phi_seen.0[i],
+                kappa_seen.0[i],
+                dist_seen.0[i],
+            );
+            switch[i] = decision.switch & instant[i] & !polar;
+            premise[i] = if options.noisy || mismatched {
+                (kappa_v.0[i] <= kappa_max_true[i]) & (dist.0[i] <= supervisor[i].delta_m)
+            } else {
+                decision.premise
+            };
             attention |= !done[i] & (switch[i] | !finite[i] | (now_inside[i] != inside[i]));
         }
         if attention {
@@ -296,6 +392,15 @@ pub fn run_pack<const L: usize>(
                 break;
             }
         }
+        // Sampled lanes take a new input at their instants, after the supervisor.
+        if options.sampled && (0..n).any(|i| drive.sampled[i] && instant[i]) {
+            drive.theta_sigma = theta_sigma;
+            let u = drive.control(&s, s[THETA].sin_cos());
+            for i in (0..n).filter(|&i| drive.sampled[i] && instant[i]) {
+                drive.held[0].0[i] = u[0].0[i];
+                drive.held[1].0[i] = u[1].0[i];
+            }
+        }
         if settings
             .record_every
             .is_some_and(|every| k % every as u64 == 0)
@@ -304,6 +409,11 @@ pub fn run_pack<const L: usize>(
                 books[i]
                     .trajectory
                     .push(record(i, k, lane_state(&s, i), sigma[i]));
+            }
+        }
+        for i in 0..n {
+            if !done[i] {
+                books[i].effort = effort.0[i];
             }
         }
     }
@@ -333,6 +443,7 @@ pub fn run_pack<const L: usize>(
                 phi_decreasing: b.phi_decreasing,
                 premise_all: b.premise_all,
                 ratio_min: b.ratio_min,
+                effort: b.effort,
                 status: b.status,
             };
             RobotRun {

@@ -9,7 +9,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use passwmr_core::{
-    COLUMNS, Error, Robot, RobotRun, Settings, SupervisorKind, robots_from_columns, run_batch,
+    COLUMNS, Controller, Error, Robot, RobotRun, Settings, SupervisorKind, robots_from_columns,
+    run_batch,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -61,6 +62,7 @@ pub(crate) fn parse_settings(
         dt,
         t_end,
         supervisor: kind,
+        controller: Controller::Switching,
         decouple,
         log_switches: non_negative("log_switches", log_switches)?,
         record_every: positive("record_every", record_every)?,
@@ -92,6 +94,7 @@ fn prepare(
     dt: f64,
     t_end: f64,
     supervisor: &str,
+    controller: &str,
     decouple: bool,
     log_switches: i64,
     record_every: Option<i64>,
@@ -111,7 +114,13 @@ fn prepare(
         record_every,
         threads,
     )
-    .and_then(|(settings, threads)| {
+    .and_then(|(mut settings, threads)| {
+        settings.controller =
+            Controller::parse(controller).ok_or_else(|| Error::InvalidSetting {
+                name: "controller",
+                value: format!("{controller:?}"),
+                reason: "expected \"switching\" or \"polar\"".into(),
+            })?;
         robots_from_columns(&slices, &settings).map(|robots| (robots, settings, threads))
     });
     checked.map_err(|e| to_pyerr(py, e))
@@ -119,7 +128,7 @@ fn prepare(
 
 /// Check the robots' columns and the settings as simulate would, raising InvalidInputError.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads, controller="switching"))]
 #[allow(clippy::too_many_arguments)]
 fn validate(
     py: Python<'_>,
@@ -130,6 +139,7 @@ fn validate(
     log_switches: i64,
     record_every: Option<i64>,
     threads: Option<i64>,
+    controller: &str,
 ) -> PyResult<()> {
     prepare(
         py,
@@ -137,6 +147,7 @@ fn validate(
         dt,
         t_end,
         supervisor,
+        controller,
         true,
         log_switches,
         record_every,
@@ -154,7 +165,7 @@ type Tables<'py> = (
 
 /// Run the batch; returns (summary, switches, trajectory or None) as dicts of numpy arrays.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller="switching"))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -166,6 +177,7 @@ fn simulate<'py>(
     log_switches: i64,
     record_every: Option<i64>,
     threads: Option<i64>,
+    controller: &str,
 ) -> PyResult<Tables<'py>> {
     let (robots, settings, threads) = prepare(
         py,
@@ -173,6 +185,7 @@ fn simulate<'py>(
         dt,
         t_end,
         supervisor,
+        controller,
         decouple,
         log_switches,
         record_every,
@@ -226,6 +239,7 @@ fn summary_columns<'py>(py: Python<'py>, runs: &[RobotRun]) -> PyResult<Bound<'p
     column!(d, py, "phi_decreasing", o().map(|o| o.phi_decreasing));
     column!(d, py, "premise_all", o().map(|o| o.premise_all));
     column!(d, py, "ratio_min", o().map(|o| o.ratio_min));
+    column!(d, py, "effort", o().map(|o| o.effort));
     d.set_item("status", o().map(|o| o.status.as_str()).collect::<Vec<_>>())?;
     Ok(d)
 }

@@ -6,28 +6,13 @@ use passwmr_core::{COLUMNS, Robot, Settings, SupervisorKind, robots_from_columns
 
 /// The default value of every column (as in passwmr._robots.DEFAULTS), x0 = y0 = theta0 = 0.
 pub fn defaults() -> Vec<(&'static str, f64)> {
+    use std::f64::{INFINITY, NAN, consts::FRAC_PI_2};
+    #[rustfmt::skip]
     let values = [
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        1.0,
-        1.0,
-        1.0,
-        0.0,
-        1.0,
-        1.0,
-        1.0,
-        1.0,
-        0.0,
-        std::f64::consts::FRAC_PI_2,
-        0.1,
-        0.01,
-        0.0,
-        f64::NAN,
-        0.0,
-        0.0,
+        0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, FRAC_PI_2, 0.1, 0.01,
+        0.0, NAN, 0.0, 0.0,
+        // the robustness options, off
+        NAN, NAN, NAN, INFINITY, 0.1, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 3.0, 2.0, 20.0,
     ];
     COLUMNS.iter().copied().zip(values).collect()
 }
@@ -37,6 +22,7 @@ pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
         dt,
         t_end,
         supervisor,
+        controller: passwmr_core::Controller::Switching,
         decouple: true,
         log_switches: 1000,
         record_every: None,

@@ -22,6 +22,7 @@ pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
         dt,
         t_end,
         supervisor,
+        controller: passwmr_core::Controller::Switching,
         decouple: true,
         log_switches: 1000,
         record_every: None,

@@ -1,0 +1,89 @@
+//! What the plant of a pack receives: the controller (the switching law (6) or the baseline) on
+//! the measured state, through the wheels' torque limit, held by the sampler where the control
+//! is sampled. Each option is skipped for a pack that does not use it, so a plain run computes
+//! exactly what ControlLaw::closed_loop does.
+
+use nalgebra::Vector2;
+
+use crate::actuator::Wheels;
+use crate::baseline::PolarLaw;
+use crate::control::ControlLaw;
+use crate::integrator::VectorField;
+use crate::model::{State, THETA};
+use crate::real::{Lanes, Real};
+
+/// Which options some robot of the pack uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    pub noisy: bool,
+    pub sampled: bool,
+    pub saturating: bool,
+    pub polar: bool,
+}
+
+/// The closed loop of a pack over one RK4 step.
+#[derive(Debug, Clone, Copy)]
+pub struct Drive<'a, const L: usize> {
+    pub law: &'a ControlLaw<Lanes<L>>,
+    pub baseline: &'a PolarLaw<Lanes<L>>,
+    pub wheels: &'a Wheels<Lanes<L>>,
+    pub options: Options,
+    pub theta_sigma: Lanes<L>,
+    /// The measurement error, held over the step.
+    pub error: State<Lanes<L>>,
+    /// Lanes whose control is sampled, and the input they hold.
+    pub sampled: [bool; L],
+    pub held: Vector2<Lanes<L>>,
+}
+
+impl<const L: usize> Drive<'_, L> {
+    /// The controller's output at state z (as measured), through the wheels, ignoring the hold;
+    /// `heading` is (sin, cos) of z's theta.
+    #[inline(always)]
+    pub fn control(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> Vector2<Lanes<L>> {
+        let (measured, seen) = if self.options.noisy {
+            let y = z + self.error;
+            (y, y[THETA].sin_cos())
+        } else {
+            (*z, heading)
+        };
+        let u = if self.options.polar {
+            self.baseline.u(&measured)
+        } else {
+            self.law.u_with(&measured, self.theta_sigma, seen)
+        };
+        if self.options.saturating {
+            self.wheels.saturate(u)
+        } else {
+            u
+        }
+    }
+
+    /// The input the plant receives at state z, and (sin, cos) of z's heading.
+    #[inline(always)]
+    pub fn input(&self, z: &State<Lanes<L>>) -> (Vector2<Lanes<L>>, (Lanes<L>, Lanes<L>)) {
+        let heading = z[THETA].sin_cos();
+        let u = self.control(z, heading);
+        if self.options.sampled {
+            let pick = |j: usize| Lanes::select(self.sampled, self.held[j], u[j]);
+            (Vector2::new(pick(0), pick(1)), heading)
+        } else {
+            (u, heading)
+        }
+    }
+
+    /// The first RK4 stage and the input behind it (for the effort).
+    #[inline(always)]
+    pub fn first_stage(&self, s: &State<Lanes<L>>) -> (State<Lanes<L>>, Vector2<Lanes<L>>) {
+        let (u, heading) = self.input(s);
+        (self.law.plant.derivative_with(s, u, heading), u)
+    }
+}
+
+impl<const L: usize> VectorField<Lanes<L>, 5> for Drive<'_, L> {
+    #[inline(always)]
+    fn eval(&self, z: &State<Lanes<L>>) -> State<Lanes<L>> {
+        let (u, heading) = self.input(z);
+        self.law.plant.derivative_with(z, u, heading)
+    }
+}
