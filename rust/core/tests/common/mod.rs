@@ -6,7 +6,9 @@ use passwmr_core::{COLUMNS, Robot, Settings, SupervisorKind, robots_from_columns
 
 /// The default value of every column (as in passwmr._robots.DEFAULTS), x0 = y0 = theta0 = 0.
 pub fn defaults() -> Vec<(&'static str, f64)> {
-    use std::f64::{INFINITY, NAN, consts::FRAC_PI_2};
+    use std::f64::consts::FRAC_PI_2;
+    const NAN: f64 = f64::NAN;
+    const INFINITY: f64 = f64::INFINITY;
     #[rustfmt::skip]
     let values = [
         0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, FRAC_PI_2, 0.1, 0.01,
