@@ -10,6 +10,7 @@ from ._bounds import cm_bound
 from ._result import Result
 from ._robots import COLUMNS, DEFAULTS, REQUIRED
 from ._simulate import simulate
+from ._world import SphereWorld
 from .errors import InvalidInputError, PasswmrError
 from .sweep import load
 from .team import TeamResult, simulate_team
@@ -27,6 +28,7 @@ __all__ = [
     "InvalidInputError",
     "PasswmrError",
     "Result",
+    "SphereWorld",
     "TeamResult",
     "__version__",
     "cm_bound",

@@ -32,6 +32,7 @@ def simulate(
     record_every: int | None,
     threads: int | None,
     controller: str = "switching",
+    world: dict[str, object] | None = None,
 ) -> tuple[_Table, _Table, _Table | None]: ...
 def validate(
     columns: _Columns,
@@ -42,6 +43,7 @@ def validate(
     record_every: int | None,
     threads: int | None,
     controller: str = "switching",
+    world: dict[str, object] | None = None,
 ) -> None: ...
 def cm_bound(
     k_v: npt.NDArray[np.float64],

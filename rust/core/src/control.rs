@@ -4,7 +4,7 @@ use nalgebra::Vector2;
 
 use crate::integrator::VectorField;
 use crate::model::{Plant, State, THETA, V, W, X, Y};
-use crate::potential::Quadratic;
+use crate::potential::{Potential, Quadratic};
 use crate::real::Real;
 
 /// Damping gains b, b_w and the heading spring k_w of (6).
@@ -18,17 +18,17 @@ pub struct Gains<T = f64> {
 /// Everything (6) needs; `decouple = false` drops its first (Coriolis-cancelling) term, so the
 /// coupling of (4)-(5) acts.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControlLaw<T = f64> {
+pub struct ControlLaw<T = f64, P = Quadratic<T>> {
     /// The plant being driven.
     pub plant: Plant<T>,
     /// The controller's model of it (m_hat, d_hat): the decoupling term uses these.
     pub estimate: Plant<T>,
     pub gains: Gains<T>,
-    pub potential: Quadratic<T>,
+    pub potential: P,
     pub decouple: bool,
 }
 
-impl<T: Real> ControlLaw<T> {
+impl<T: Real, P: Potential<T>> ControlLaw<T, P> {
     /// u = (u_v, u_w) of (6) pulling the heading to theta_sigma, given (sin, cos) of theta.
     #[inline(always)]
     pub fn u_with(&self, s: &State<T>, theta_sigma: T, heading: (T, T)) -> Vector2<T> {
@@ -62,12 +62,12 @@ impl<T: Real> ControlLaw<T> {
 
 /// The closed loop with the heading pulled to a fixed theta_sigma, as a vector field for RK4.
 #[derive(Debug, Clone, Copy)]
-pub struct ClosedLoop<'a, T> {
-    pub law: &'a ControlLaw<T>,
+pub struct ClosedLoop<'a, T, P = Quadratic<T>> {
+    pub law: &'a ControlLaw<T, P>,
     pub theta_sigma: T,
 }
 
-impl<T: Real> VectorField<T, 5> for ClosedLoop<'_, T> {
+impl<T: Real, P: Potential<T>> VectorField<T, 5> for ClosedLoop<'_, T, P> {
     #[inline(always)]
     fn eval(&self, s: &State<T>) -> State<T> {
         self.law.closed_loop(s, self.theta_sigma)

@@ -10,6 +10,7 @@ use crate::baseline::PolarLaw;
 use crate::control::ControlLaw;
 use crate::integrator::VectorField;
 use crate::model::{State, THETA};
+use crate::potential::Potential;
 use crate::real::{Lanes, Real};
 
 /// Which options some robot of the pack uses.
@@ -23,8 +24,8 @@ pub struct Options {
 
 /// The closed loop of a pack over one RK4 step.
 #[derive(Debug, Clone, Copy)]
-pub struct Drive<'a, const L: usize> {
-    pub law: &'a ControlLaw<Lanes<L>>,
+pub struct Drive<'a, const L: usize, P> {
+    pub law: &'a ControlLaw<Lanes<L>, P>,
     pub baseline: &'a PolarLaw<Lanes<L>>,
     pub wheels: &'a Wheels<Lanes<L>>,
     pub options: Options,
@@ -36,7 +37,7 @@ pub struct Drive<'a, const L: usize> {
     pub held: Vector2<Lanes<L>>,
 }
 
-impl<const L: usize> Drive<'_, L> {
+impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
     /// The controller's output at state z (as measured), through the wheels, ignoring the hold;
     /// `heading` is (sin, cos) of z's theta.
     #[inline(always)]
@@ -80,7 +81,7 @@ impl<const L: usize> Drive<'_, L> {
     }
 }
 
-impl<const L: usize> VectorField<Lanes<L>, 5> for Drive<'_, L> {
+impl<const L: usize, P: Potential<Lanes<L>>> VectorField<Lanes<L>, 5> for Drive<'_, L, P> {
     #[inline(always)]
     fn eval(&self, z: &State<Lanes<L>>) -> State<Lanes<L>> {
         let (u, heading) = self.input(z);

@@ -16,6 +16,7 @@ pub mod potential;
 pub mod real;
 pub mod run;
 pub mod sensor;
+pub mod sphere_world;
 pub mod supervisor;
 pub mod team;
 

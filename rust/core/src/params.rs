@@ -7,7 +7,9 @@ use crate::control::{ControlLaw, Gains};
 use crate::error::Error;
 use crate::model::{Plant, State};
 use crate::potential::Quadratic;
+use crate::potential::Potential;
 use crate::sensor::Sensor;
+use crate::sphere_world::{SphereWorld, World};
 use crate::supervisor::{Supervisor, SupervisorKind};
 
 /// The input columns, in the order the binding passes them: the paper's, then the robustness
@@ -108,7 +110,7 @@ impl Controller {
 }
 
 /// Run-wide settings of a batch.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     pub dt: f64,
     pub t_end: f64,
@@ -119,6 +121,8 @@ pub struct Settings {
     pub log_switches: usize,
     /// Record the state every this many steps (and at t = 0); None records nothing.
     pub record_every: Option<usize>,
+    /// Obstacles: the sphere-world potential instead of the quadratic one.
+    pub world: Option<World>,
 }
 
 impl Settings {
@@ -148,6 +152,9 @@ impl Settings {
         }
         if self.record_every == Some(0) {
             return Err(bad("record_every", 0.0, "must be >= 1 (or None)"));
+        }
+        if let Some(world) = &self.world {
+            world.validate()?;
         }
         Ok(())
     }
@@ -318,9 +325,31 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
                     k_inner: get("k_inner"),
                 },
             };
+            if let Some(world) = &settings.world {
+                in_free_space(world, &robot, i)?;
+            }
             Ok(robot)
         })
         .collect()
+}
+
+/// The start and the goal of a robot must lie in the sphere world's free space.
+fn in_free_space(world: &World, robot: &Robot, i: usize) -> Result<(), Error> {
+    let p = robot.potential;
+    let space = SphereWorld::new(world, p.k_v, p.x_d, p.y_d);
+    let points = [("x0", robot.initial[0], robot.initial[1]), ("x_d", p.x_d, p.y_d)];
+    for (field, x, y) in points {
+        let clearance = space.clearance(x, y);
+        if clearance <= 0.0 || clearance.is_nan() {
+            return Err(Error::InvalidValue {
+                field,
+                robot: i,
+                value: x,
+                reason: format!("the point ({x}, {y}) is not in the free space of the world"),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// An estimate, or the true value where it is NaN.
@@ -338,6 +367,19 @@ fn resolve_c_m(robot: usize, get: impl Fn(&str) -> f64, settings: &Settings) -> 
     let given = get("c_m");
     if !given.is_nan() {
         return Ok(given);
+    }
+    if settings.world.is_some() {
+        return match kind {
+            SupervisorKind::Dwell => Ok(f64::NAN),
+            SupervisorKind::Theorem => Err(Error::InvalidValue {
+                field: "c_m",
+                robot,
+                value: given,
+                reason: "the bound (15) holds for the quadratic potential only: with obstacles, \
+                         pass c_m for this robot"
+                    .into(),
+            }),
+        };
     }
     let bound = cm_bound(
         get("k_v"),

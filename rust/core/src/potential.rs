@@ -5,6 +5,36 @@ use nalgebra::Vector2;
 
 use crate::real::Real;
 
+/// A navigation potential phi_v (Sec. III) and the geometry the supervisor needs of it.
+pub trait Potential<T: Real>: Copy {
+    fn phi_v(&self, x: T, y: T) -> T;
+    /// (d phi_v/dx, d phi_v/dy).
+    fn gradient(&self, x: T, y: T) -> Vector2<T>;
+    /// Distance from (x, y) to M_sigma = {grad phi_v . normal = 0}, normal = (cos, sin) theta_sigma.
+    fn dist_along(&self, x: T, y: T, normal: (T, T)) -> T;
+    /// > 0 in the free space (infinite where there are no obstacles).
+    fn clearance(&self, x: T, y: T) -> T;
+}
+
+impl<T: Real> Potential<T> for Quadratic<T> {
+    #[inline(always)]
+    fn phi_v(&self, x: T, y: T) -> T {
+        Quadratic::phi_v(self, x, y)
+    }
+    #[inline(always)]
+    fn gradient(&self, x: T, y: T) -> Vector2<T> {
+        Quadratic::gradient(self, x, y)
+    }
+    #[inline(always)]
+    fn dist_along(&self, x: T, y: T, normal: (T, T)) -> T {
+        Quadratic::dist_along(self, x, y, normal)
+    }
+    #[inline(always)]
+    fn clearance(&self, _x: T, _y: T) -> T {
+        T::splat(f64::INFINITY)
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quadratic<T = f64> {
     pub k_v: T,

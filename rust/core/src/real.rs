@@ -27,6 +27,7 @@ pub trait Real:
     fn sin_cos(self) -> (Self, Self);
     fn abs(self) -> Self;
     fn sqrt(self) -> Self;
+    fn powf(self, exponent: f64) -> Self;
     fn min(self, other: Self) -> Self;
     fn max(self, other: Self) -> Self;
     fn atan2(self, x: Self) -> Self;
@@ -54,6 +55,10 @@ impl Real for f64 {
     #[inline(always)]
     fn sqrt(self) -> Self {
         f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn powf(self, exponent: f64) -> Self {
+        f64::powf(self, exponent)
     }
     #[inline(always)]
     fn min(self, other: Self) -> Self {
@@ -164,6 +169,10 @@ impl<const L: usize> Real for Lanes<L> {
     #[inline(always)]
     fn sqrt(self) -> Self {
         self.map(f64::sqrt)
+    }
+    #[inline(always)]
+    fn powf(self, exponent: f64) -> Self {
+        self.map(|a| a.powf(exponent))
     }
     #[inline(always)]
     fn min(self, other: Self) -> Self {

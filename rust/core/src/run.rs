@@ -13,7 +13,8 @@ use crate::drive::{Drive, Options};
 use crate::integrator::rk4_step_from;
 use crate::model::{Plant, State, THETA, V, X, Y};
 use crate::params::{Controller, Robot, Settings};
-use crate::potential::Quadratic;
+use crate::potential::{Potential, Quadratic};
+use crate::sphere_world::SphereWorld;
 use crate::real::{Lanes, Real, sin_cos};
 use crate::supervisor::Supervisor;
 
@@ -25,6 +26,8 @@ pub enum Status {
     Ok,
     /// The state stopped being finite; the run of this robot stopped there.
     Diverged,
+    /// The robot left the free space of a sphere world (hit an obstacle or the boundary).
+    Collided,
 }
 
 impl Status {
@@ -32,6 +35,7 @@ impl Status {
         match self {
             Status::Ok => "ok",
             Status::Diverged => "diverged",
+            Status::Collided => "collided",
         }
     }
 }
@@ -149,6 +153,31 @@ pub fn run_pack<const L: usize>(
     settings: &Settings,
     cancel: &AtomicBool,
 ) -> Option<Vec<RobotRun>> {
+    let k_v = gather(robots, |r| r.potential.k_v);
+    let x_d = gather(robots, |r| r.potential.x_d);
+    let y_d = gather(robots, |r| r.potential.y_d);
+    match &settings.world {
+        None => run_pack_in::<L, _>(Quadratic { k_v, x_d, y_d }, robots, settings, cancel),
+        Some(world) => {
+            let potential = SphereWorld::new(world, k_v, x_d, y_d);
+            run_pack_in::<L, _>(potential, robots, settings, cancel)
+        }
+    }
+}
+
+/// Lane i of a potential's value at the point (x, y).
+#[inline(always)]
+fn at<const L: usize>(f: impl Fn(Lanes<L>, Lanes<L>) -> Lanes<L>, i: usize, x: f64, y: f64) -> f64 {
+    f(Lanes::splat(x), Lanes::splat(y)).0[i]
+}
+
+#[inline(always)]
+fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
+    potential: P,
+    robots: &[Robot],
+    settings: &Settings,
+    cancel: &AtomicBool,
+) -> Option<Vec<RobotRun>> {
     let n = robots.len().min(L);
     let robot = |i: usize| robots.get(i).unwrap_or(&robots[0]);
     let dt = settings.dt;
@@ -161,11 +190,6 @@ pub fn run_pack<const L: usize>(
         m: gather(robots, |r| r.estimate.m),
         inertia: gather(robots, |r| r.estimate.inertia),
         d: gather(robots, |r| r.estimate.d),
-    };
-    let potential = Quadratic {
-        k_v: gather(robots, |r| r.potential.k_v),
-        x_d: gather(robots, |r| r.potential.x_d),
-        y_d: gather(robots, |r| r.potential.y_d),
     };
     let law = ControlLaw {
         plant,
@@ -186,8 +210,8 @@ pub fn run_pack<const L: usize>(
             k_inner: gather(robots, |r| r.polar.k_inner),
         },
         estimate,
-        x_d: potential.x_d,
-        y_d: potential.y_d,
+        x_d: gather(robots, |r| r.potential.x_d),
+        y_d: gather(robots, |r| r.potential.y_d),
         theta_d: gather(robots, |r| r.theta[0]),
     };
     let wheels = Wheels {
@@ -268,7 +292,7 @@ pub fn run_pack<const L: usize>(
         t: k as f64 * dt,
         state: s,
         sigma,
-        phi: robot(i).potential.phi_v(s[X], s[Y]),
+        phi: at(|x, y| potential.phi_v(x, y), i, s[X], s[Y]),
         kappa_v: robot(i).plant.kappa_v(s[V]),
     };
     if settings.record_every.is_some() {
@@ -311,6 +335,7 @@ pub fn run_pack<const L: usize>(
 
         // The common case is branch-free over the lanes; a lane that switches, stops being
         // finite or crosses the boundary of L_{delta_o^2} takes the slow path below.
+        let clearance = potential.clearance(s[X], s[Y]);
         let mut finite = [true; L];
         let mut now_inside = [false; L];
         let mut switch = [false; L];
@@ -320,6 +345,7 @@ pub fn run_pack<const L: usize>(
             for c in s.iter() {
                 finite[i] &= c.0[i].is_finite();
             }
+            let collided = clearance.0[i] <= 0.0 || clearance.0[i].is_nan();
             now_inside[i] = phi.0[i] <= supervisor[i].level;
             let decision = supervisor[i].decide(
                 k - k_last[i],
@@ -334,6 +360,7 @@ pub fn run_pack<const L: usize>(
             } else {
                 decision.premise
             };
+            finite[i] &= !collided; // a collision ends the run like a divergence, below
             attention |= !done[i] & (switch[i] | !finite[i] | (now_inside[i] != inside[i]));
         }
         if attention {
@@ -344,7 +371,8 @@ pub fn run_pack<const L: usize>(
                 }
                 let b = &mut books[i];
                 if !finite[i] {
-                    b.status = Status::Diverged;
+                    let lost = lane_state(&s, i).iter().any(|c| !c.is_finite());
+                    b.status = if lost { Status::Diverged } else { Status::Collided };
                     b.stopped_at = Some(lane_state(&s, i));
                     done[i] = true;
                     continue;
@@ -363,7 +391,9 @@ pub fn run_pack<const L: usize>(
                     b.n_switch += 1;
                     b.t_last_switch = t;
                     b.premise_all &= premise[i];
-                    let ratio = robot(i).potential.dist_along(x, y, normal) / phi.0[i].sqrt();
+                    let new = (Lanes::splat(normal.0), Lanes::splat(normal.1));
+                    let dist_new = at(|x, y| potential.dist_along(x, y, new), i, x, y);
+                    let ratio = dist_new / phi.0[i].sqrt();
                     if inside[i] {
                         b.n_switch_inside += 1;
                     } else {
@@ -428,7 +458,7 @@ pub fn run_pack<const L: usize>(
             let outcome = Outcome {
                 state,
                 sigma: sigma[i],
-                phi: r.potential.phi_v(state[X], state[Y]),
+                phi: at(|x, y| potential.phi_v(x, y), i, state[X], state[Y]),
                 kappa_v: r.plant.kappa_v(state[V]),
                 n_switch: b.n_switch,
                 n_switch_inside: b.n_switch_inside,

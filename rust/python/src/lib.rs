@@ -12,6 +12,7 @@ use passwmr_core::{
     COLUMNS, Controller, Error, Robot, RobotRun, Settings, SupervisorKind, robots_from_columns,
     run_batch,
 };
+use passwmr_core::sphere_world::{Obstacle, World};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -66,12 +67,30 @@ pub(crate) fn parse_settings(
         decouple,
         log_switches: non_negative("log_switches", log_switches)?,
         record_every: positive("record_every", record_every)?,
+        world: None,
     };
     let mut threads = positive("threads", threads)?;
     if threads.is_none() && FORKED.load(Ordering::Relaxed) {
         threads = std::thread::available_parallelism().ok().map(usize::from);
     }
     Ok((settings, threads))
+}
+
+/// A sphere world from {"center": (x, y), "radius": R, "kappa": k, "obstacles": [(x, y, r), ...]}
+/// (passwmr.SphereWorld.as_dict).
+fn parse_world(world: &Bound<'_, PyDict>) -> PyResult<World> {
+    let get = |key: &str| {
+        world.get_item(key)?.ok_or_else(|| {
+            pyo3::exceptions::PyKeyError::new_err(format!("world: {key:?} missing"))
+        })
+    };
+    let obstacles: Vec<(f64, f64, f64)> = get("obstacles")?.extract()?;
+    Ok(World {
+        center: get("center")?.extract()?,
+        radius: get("radius")?.extract()?,
+        kappa: get("kappa")?.extract()?,
+        obstacles: obstacles.into_iter().map(|(x, y, r)| Obstacle { x, y, r }).collect(),
+    })
 }
 
 /// Borrow the columns of COLUMNS from the dict built by passwmr._robots.to_columns.
@@ -95,11 +114,13 @@ fn prepare(
     t_end: f64,
     supervisor: &str,
     controller: &str,
+    world: Option<&Bound<'_, PyDict>>,
     decouple: bool,
     log_switches: i64,
     record_every: Option<i64>,
     threads: Option<i64>,
 ) -> PyResult<(Vec<Robot>, Settings, Option<usize>)> {
+    let world = world.map(parse_world).transpose()?;
     let arrays = extract_columns(columns)?;
     let slices = arrays
         .iter()
@@ -114,7 +135,8 @@ fn prepare(
         record_every,
         threads,
     )
-    .and_then(|(mut settings, threads)| {
+    .and_then(move |(mut settings, threads)| {
+        settings.world = world;
         settings.controller =
             Controller::parse(controller).ok_or_else(|| Error::InvalidSetting {
                 name: "controller",
@@ -128,7 +150,7 @@ fn prepare(
 
 /// Check the robots' columns and the settings as simulate would, raising InvalidInputError.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads, controller="switching"))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads, controller="switching", world=None))]
 #[allow(clippy::too_many_arguments)]
 fn validate(
     py: Python<'_>,
@@ -140,6 +162,7 @@ fn validate(
     record_every: Option<i64>,
     threads: Option<i64>,
     controller: &str,
+    world: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<()> {
     prepare(
         py,
@@ -148,6 +171,7 @@ fn validate(
         t_end,
         supervisor,
         controller,
+        world,
         true,
         log_switches,
         record_every,
@@ -165,7 +189,7 @@ type Tables<'py> = (
 
 /// Run the batch; returns (summary, switches, trajectory or None) as dicts of numpy arrays.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller="switching"))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller="switching", world=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -178,6 +202,7 @@ fn simulate<'py>(
     record_every: Option<i64>,
     threads: Option<i64>,
     controller: &str,
+    world: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Tables<'py>> {
     let (robots, settings, threads) = prepare(
         py,
@@ -186,6 +211,7 @@ fn simulate<'py>(
         t_end,
         supervisor,
         controller,
+        world,
         decouple,
         log_switches,
         record_every,

@@ -28,6 +28,7 @@ pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
         decouple: true,
         log_switches: 1000,
         record_every: None,
+        world: None,
     }
 }
 
