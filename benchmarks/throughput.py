@@ -1,0 +1,439 @@
+"""Throughput of passwmr.simulate against what a user would write instead (issue 6).
+
+On one problem (16,384 robots with random gains, theta_2 and initial conditions, the "theorem"
+supervisor, dt = 1e-3, 10 s, summary outputs only) it times passwmr, a numba kernel
+(benchmarks/numba_kernel.py: @njit(parallel=True) with prange over robots, scalar math) and numpy
+(passwmr.reference.simulate, the reference integrator, which is vectorized over robots), checks that
+the three agree on every robot's switch count and final state, and measures thread scaling, the cost
+per robot-step from 10^3 to 10^6 robots, the peak RSS of 10^6 robots and the Python overhead of one
+call.
+
+    python benchmarks/throughput.py                  # the full benchmark, a few minutes
+    python benchmarks/throughput.py --quick          # agreement only, no timing claims (CI)
+    python benchmarks/throughput.py --json out.json  # also write the results
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import passwmr
+from passwmr import reference
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # numba_kernel.py beside this file
+
+DT = 1e-3
+STATE = ("x", "y", "theta", "v", "w")
+# Summary columns that must be equal (NaN equal to NaN), not merely close.
+EXACT = ("n_switch", "n_switch_inside", "sigma", "t_last_switch", "t_enter", "status")
+TOLERANCE = 1e-9  # on the final state; passwmr's sin/cos is its own polynomial, a few ulp from libm's
+# The control effort, the sum of |u|^2 dt, is compared relative to its size (it reaches a few hundred here).
+EFFORT_TOLERANCE = 1e-9
+
+
+def robots(n: int, seed: int = 2024) -> dict[str, np.ndarray]:
+    """n robots with random initial conditions, gains and theta_2, as float64 columns of passwmr.
+
+    The plant has d > 0 so that the Coriolis terms and their decoupling in (6) act; every robot has
+    a positive bound (15) on c_m, so the "theorem" supervisor accepts it.
+    """
+    rng = np.random.default_rng(seed)
+    radius, bearing = rng.uniform(0.3, 3.0, n), rng.uniform(-np.pi, np.pi, n)
+    random = {
+        "x0": radius * np.cos(bearing),
+        "y0": radius * np.sin(bearing),
+        "theta0": rng.uniform(-np.pi, np.pi, n),
+        "v0": rng.uniform(-0.5, 0.5, n),
+        "w0": rng.uniform(-1.0, 1.0, n),
+        "sigma0": rng.choice([1.0, 2.0], n),
+        "b": rng.uniform(0.5, 4.0, n),
+        "k_v": rng.uniform(0.5, 3.0, n),
+        "b_w": rng.uniform(0.5, 3.0, n),
+        "k_w": rng.uniform(0.5, 5.0, n),
+        "theta2": rng.uniform(0.9, 2.2, n),
+    }
+    fixed = {"d": 0.2, "delta_o": 0.2, "delta_m": 0.02, "tau_d": 0.05}
+    columns = {name: np.full(n, value) for name, value in passwmr.DEFAULTS.items()}
+    columns.update({name: np.full(n, value) for name, value in fixed.items()})
+    columns.update(random)
+    return columns
+
+
+def subset(columns: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
+    return {name: np.ascontiguousarray(col[:n]) for name, col in columns.items()}
+
+
+# -- the three implementations, each returning the summary columns that are compared ----------------
+
+
+def run_passwmr(columns, t_end, threads=None):
+    result = passwmr.simulate(columns, dt=DT, t_end=t_end, supervisor="theorem", log_switches=0,
+                              threads=threads)  # fmt: skip
+    return {name: result.summary[name].to_numpy() for name in (*STATE, *EXACT, "effort")}
+
+
+def run_numpy(columns, t_end):
+    result = reference.simulate(columns, dt=DT, t_end=t_end, supervisor="theorem", log_switches=0)
+    return {name: result.summary[name].to_numpy() for name in (*STATE, *EXACT, "effort")}
+
+
+def run_numba(columns, t_end):
+    import numba_kernel  # here, not at the top: the RSS child must not load numba
+
+    return numba_kernel.simulate(columns, dt=DT, t_end=t_end)
+
+
+def timed(fn, repeats: int):
+    """(best wall time over `repeats` calls, every time, the last result)."""
+    times, out = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - start)
+    return min(times), times, out
+
+
+def ns_per_step(seconds: float, n_robots: int, t_end: float) -> float:
+    return seconds / (n_robots * math.floor(t_end / DT + 0.5)) * 1e9
+
+
+# -- agreement ------------------------------------------------------------------------------------------
+
+
+def compare(a: dict, b: dict, n: int) -> dict:
+    """How the first n robots of two runs differ: mismatches per exact column and the state deviation."""
+    mismatches = {}
+    for name in EXACT:
+        x, y = np.asarray(a[name][:n]), np.asarray(b[name][:n])
+        if x.dtype.kind == "f" or y.dtype.kind == "f":
+            same = (x == y) | (np.isnan(x.astype(float)) & np.isnan(y.astype(float)))
+        else:
+            same = x.astype(str) == y.astype(str) if name == "status" else x == y
+        bad = np.flatnonzero(~same)
+        if bad.size:
+            mismatches[name] = {"count": int(bad.size), "robots": bad[:10].tolist()}
+    deviation = max(float(np.max(np.abs(np.asarray(a[c][:n], float) - np.asarray(b[c][:n], float))))
+                    for c in STATE)  # fmt: skip
+    ea, eb = np.asarray(a["effort"][:n], float), np.asarray(b["effort"][:n], float)
+    effort = float(np.max(np.abs(ea - eb) / np.maximum(np.abs(eb), 1e-300)))
+    return {"robots": n, "mismatches": mismatches, "max_state_deviation": deviation,
+            "max_effort_rel_deviation": effort}  # fmt: skip
+
+
+def agreement(core, numba, numpy, n_numba: int, n_numpy: int) -> tuple[bool, str, dict]:
+    """Whether the three agree (exact summary columns equal, states within TOLERANCE), and the line."""
+    pairs = {"passwmr-numba": compare(core, numba, n_numba), "passwmr-numpy": compare(core, numpy, n_numpy),
+             "numpy-numba": compare(numpy, numba, n_numpy)}  # fmt: skip
+    switches = int(np.sum(core["n_switch"][:n_numba]))
+    ok = switches > 0 and all(not p["mismatches"] and p["max_state_deviation"] <= TOLERANCE
+                              and p["max_effort_rel_deviation"] <= EFFORT_TOLERANCE
+                              for p in pairs.values())  # fmt: skip
+    devs = ", ".join(f"{k} {p['max_state_deviation']:.1e}" for k, p in pairs.items())
+    efforts = ", ".join(f"{k} {p['max_effort_rel_deviation']:.1e}" for k, p in pairs.items())
+    if ok:
+        line = (f"agreement: OK: every robot's switch count equal ({switches} switches in all), and its "
+                f"n_switch_inside, t_last_switch, t_enter, sigma and status (passwmr = numba on {n_numba} "
+                f"robots, = numpy on {n_numpy}); final states within {TOLERANCE:g} "
+                f"(max |diff| {devs}); effort within {EFFORT_TOLERANCE:g} relative ({efforts})")  # fmt: skip
+    else:
+        bad = {k: p["mismatches"] for k, p in pairs.items() if p["mismatches"]}
+        line = (f"agreement: FAILED ({switches} switches in all): mismatches {bad}; "
+                f"max |state diff| {devs} (tolerance {TOLERANCE:g}); max relative effort diff {efforts} "
+                f"(tolerance {EFFORT_TOLERANCE:g})")  # fmt: skip
+    return ok, line, {"ok": ok, "switches": switches, **pairs}
+
+
+# -- the machine ----------------------------------------------------------------------------------------
+
+
+def machine() -> dict:
+    """CPU model, core counts, and the kernel passwmr picks (as rust/core/src/batch.rs Kernel::detect
+    does: PASSWMR_KERNEL if this CPU has it, else the widest; the module does not report its choice)."""
+    model, flags = None, None
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            if key.strip() == "model name" and model is None:
+                model = value.strip()
+            elif key.strip() == "flags" and flags is None:
+                flags = set(value.split())
+    except OSError:
+        pass
+    model, flags = model or platform.processor() or "unknown", flags or set()
+    available = ["baseline"] + [k for k, flag in (("avx2", "avx2"), ("avx512", "avx512f")) if flag in flags]
+    wanted = os.environ.get("PASSWMR_KERNEL")
+    kernel = wanted if wanted in available else available[-1]
+    how = "forced by PASSWMR_KERNEL" if wanted in available else "the widest available"
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"cpu": model, "logical_cpus": os.cpu_count(), "usable_cpus": usable, "kernel": kernel,
+            "kernel_choice": how, "kernels_available": available, "python": platform.python_version(),
+            "numpy": np.__version__, "passwmr": passwmr.__version__}  # fmt: skip
+
+
+def load_average() -> list[float]:
+    return [round(x, 2) for x in os.getloadavg()]
+
+
+# -- the measurements beyond the main problem -------------------------------------------------------
+
+
+# Linux copies a process's peak RSS into the children it forks, and ru_maxrss keeps it across exec: a
+# child of this (by then large) process would report at least this process's peak. So a small launcher,
+# started afresh, starts the measured child and reports the child's ru_maxrss from wait4.
+_LAUNCHER = """import json, os, subprocess, sys
+child = subprocess.Popen(sys.argv[1:])
+_, status, usage = os.wait4(child.pid, 0)
+print(json.dumps({"exit": os.waitstatus_to_exitcode(status), "ru_maxrss_kib": usage.ru_maxrss}))
+"""
+
+
+def peak_rss_child(n: int, t_end: float) -> dict:
+    """Peak RSS (ru_maxrss of the child, from wait4) of a fresh process simulating n robots."""
+    child = [sys.executable, __file__, "--rss-child", str(n), str(t_end)]
+    command = [sys.executable, "-S", "-c", _LAUNCHER, *child]
+    lines = subprocess.run(command, capture_output=True, text=True, check=True).stdout.splitlines()
+    child, launcher = json.loads(lines[-2]), json.loads(lines[-1])
+    if launcher["exit"] != 0:
+        raise RuntimeError(f"the RSS child exited with {launcher['exit']}")
+    return {"robots": n, "t_end": t_end, "peak_rss_mib": launcher["ru_maxrss_kib"] / 1024, **child}
+
+
+def rss_child(n: int, t_end: float) -> None:
+    """The measured child: build n robots, simulate them, and say what its own counters saw."""
+    columns = robots(n)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    passwmr.simulate(columns, dt=DT, t_end=t_end, supervisor="theorem", log_switches=0)
+    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(json.dumps({"rss_before_simulate_mib": before, "self_ru_maxrss_mib": after}))
+
+
+def median_ms(fn, calls: int) -> tuple[float, float, float]:
+    """(median, min, 90th percentile) wall time of fn() in ms over `calls` calls, after a warm-up."""
+    for _ in range(50):
+        fn()
+    times = []
+    for _ in range(calls):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times) * 1e3, min(times) * 1e3, float(np.percentile(times, 90)) * 1e3
+
+
+def call_overhead(calls: int = 2000) -> dict:
+    """simulate() for 1 robot and 1 step, in ms: the whole call, and its native part and its pandas part
+    (through the private passwmr._core and passwmr._result, to say where the time goes)."""
+    from passwmr import _core, _result
+    from passwmr._robots import to_columns
+
+    one = {"x0": 1.0, "y0": 0.5, "theta0": 0.3}
+    columns = to_columns(one)
+    native = _core.simulate(columns, DT, DT, "theorem", True, 64, None, None)
+    out = {}
+    for threads in (None, 1):
+        out[f"simulate threads={threads}"] = median_ms(
+            lambda t=threads: passwmr.simulate(one, dt=DT, t_end=DT, threads=t), calls
+        )
+        out[f"_core.simulate threads={threads}"] = median_ms(
+            lambda t=threads: _core.simulate(columns, DT, DT, "theorem", True, 64, None, t), calls
+        )
+    out["_result.build"] = median_ms(lambda: _result.build(columns, *native), calls)
+    return out
+
+
+def per_kernel(columns, t_end: float, kernels: list[str]) -> dict:
+    """ns per robot-step of each available kernel (PASSWMR_KERNEL, which the core reads at each call),
+    and whether their summaries are bit-identical, as the core promises."""
+    saved, out, first = os.environ.get("PASSWMR_KERNEL"), {}, None
+    try:
+        for kernel in kernels:
+            os.environ["PASSWMR_KERNEL"] = kernel
+            best, _, res = timed(lambda: run_passwmr(columns, t_end), 2)
+            same = first is None or all(np.array_equal(res[c], first[c]) for c in (*STATE, "n_switch"))
+            first = first or res
+            out[kernel] = {"ns_per_robot_step": ns_per_step(best, len(columns["x0"]), t_end),
+                           "bit_identical": bool(same)}  # fmt: skip
+    finally:
+        if saved is None:
+            os.environ.pop("PASSWMR_KERNEL", None)
+        else:
+            os.environ["PASSWMR_KERNEL"] = saved
+    return out
+
+
+# -- the two modes ------------------------------------------------------------------------------------
+
+
+def warm_numba() -> float:
+    start = time.perf_counter()
+    run_numba(robots(4), 10 * DT)  # compiles the kernel; excluded from its timing
+    return time.perf_counter() - start
+
+
+def quick(results: dict) -> bool:
+    n, t_end = 256, 5.0
+    columns = robots(n)
+    results["numba_compile_s"] = warm_numba()
+    core, numba, numpy = run_passwmr(columns, t_end), run_numba(columns, t_end), run_numpy(columns, t_end)
+    ok, line, detail = agreement(core, numba, numpy, n, n)
+    results["problem"] = {"robots": n, "t_end": t_end, "dt": DT, "supervisor": "theorem"}
+    results["agreement"] = detail
+    print(f"quick: {n} robots, theorem supervisor, dt = {DT:g}, t_end = {t_end:g} s (no timing)")
+    print(line)
+    return ok
+
+
+def full(results: dict, n: int, t_end: float, n_numpy: int) -> bool:
+    columns = robots(n)
+    steps = math.floor(t_end / DT + 0.5)
+    results["problem"] = {"robots": n, "t_end": t_end, "dt": DT, "steps": steps, "supervisor": "theorem",
+                          "log_switches": 0, "numpy_robots": n_numpy}  # fmt: skip
+    print(f"problem: {n} robots, theorem supervisor, dt = {DT:g}, t_end = {t_end:g} s ({steps} steps), "
+          f"log_switches = 0; times are the best of the runs shown")  # fmt: skip
+
+    import numba
+
+    # First, while this process is small (see _LAUNCHER).
+    rss = peak_rss_child(10**6, 0.1)
+    results["rss"] = rss
+    print(
+        f"peak RSS of a child simulating {rss['robots']} robots (log_switches=0, t_end = {rss['t_end']:g} "
+        f"s): {rss['peak_rss_mib']:.0f} MiB ({rss['rss_before_simulate_mib']:.0f} MiB before simulate())"
+    )
+
+    compile_s = warm_numba()
+    rows = {}
+    t_none, times, core = timed(lambda: run_passwmr(columns, t_end), 3)
+    rows["passwmr threads=None"] = (n, t_none, times)
+    t_one, times, core_1 = timed(lambda: run_passwmr(columns, t_end, threads=1), 3)
+    rows["passwmr threads=1"] = (n, t_one, times)
+    if passwmr_pool_size() != 2:
+        t_two, times, _ = timed(lambda: run_passwmr(columns, t_end, threads=2), 3)
+        rows["passwmr threads=2"] = (n, t_two, times)
+    else:
+        t_two = t_none
+    t_numba, times, numba_out = timed(lambda: run_numba(columns, t_end), 3)
+    rows[f"numba prange ({numba.get_num_threads()} threads)"] = (n, t_numba, times)
+    small = subset(columns, n_numpy)
+    t_numpy, times, numpy_out = timed(lambda: run_numpy(small, t_end), 1)
+    rows["numpy (passwmr.reference)"] = (n_numpy, t_numpy, times)
+
+    print(f"{'':30s} {'robots':>7s} {'best [s]':>9s} {'ns/robot-step':>14s}  runs [s]")
+    table = {}
+    for name, (robots_n, best, times) in rows.items():
+        ns = ns_per_step(best, robots_n, t_end)
+        table[name] = {"robots": robots_n, "best_s": best, "times_s": times, "ns_per_robot_step": ns}
+        print(f"{name:30s} {robots_n:7d} {best:9.3f} {ns:14.2f}  {' '.join(f'{t:.2f}' for t in times)}")
+    print(f"numba JIT compile {compile_s:.1f} s, excluded (warm-up on 4 robots); numba threading layer "
+          f"{numba.threading_layer()}")  # fmt: skip
+    ns_core = table["passwmr threads=None"]["ns_per_robot_step"]
+    vs_numba = table[next(k for k in table if k.startswith("numba"))]["ns_per_robot_step"] / ns_core
+    vs_numpy = table["numpy (passwmr.reference)"]["ns_per_robot_step"] / ns_core
+    scaling = t_one / t_two
+    print(f"ratios (ns per robot-step): numba/passwmr = {vs_numba:.2f}, numpy/passwmr = {vs_numpy:.1f} "
+          f"(passwmr {vs_numba:.2f}x and {vs_numpy:.1f}x faster)")  # fmt: skip
+    print(f"threads 1 -> 2: {scaling:.2f}x")
+    results.update(numba_compile_s=compile_s, timings=table, numba_over_passwmr=vs_numba,
+                   numpy_over_passwmr=vs_numpy, speedup_1_to_2_threads=scaling)  # fmt: skip
+
+    ok, line, detail = agreement(core, numba_out, numpy_out, n, n_numpy)
+    same_threads = all(np.array_equal(core[c], core_1[c]) for c in (*STATE, "n_switch"))
+    results["agreement"] = {**detail, "passwmr_threads_bit_identical": same_threads}
+    print(line)
+    print(f"passwmr threads=1 and threads=None bit-identical: {'yes' if same_threads else 'NO'}")
+
+    kernels = per_kernel(columns, 1.0, machine()["kernels_available"])
+    results["kernels"] = kernels
+    identical = "yes" if all(v["bit_identical"] for v in kernels.values()) else "NO"
+    each = ", ".join(f"{k} {v['ns_per_robot_step']:.2f} ns" for k, v in kernels.items())
+    print(f"passwmr kernels (PASSWMR_KERNEL, t_end = 1 s): {each}; bit-identical: {identical}")
+
+    sweep_t = 1.0
+    sweep = {}
+    for size in (10**3, 10**4, 10**5, 10**6):
+        cols = robots(size)
+        repeats = min(100, max(3, math.ceil(2e8 / (size * sweep_t / DT))))
+        best, _, _ = timed(lambda cols=cols: run_passwmr(cols, sweep_t), repeats)
+        sweep[size] = ns_per_step(best, size, sweep_t)
+    spread = max(sweep.values()) / min(sweep.values()) - 1
+    results["sizes"] = {"t_end": sweep_t, "ns_per_robot_step": sweep, "spread": spread}
+    print(
+        f"ns per robot-step by robots (t_end = {sweep_t:g} s, threads=None): "
+        + ", ".join(f"{s:.0e} {v:.2f}" for s, v in sweep.items())
+        + f"; spread (max/min - 1) {spread:.1%}"
+    )
+
+    overhead = call_overhead()
+    results["overhead_ms"] = {
+        k: dict(zip(("median", "min", "p90"), v, strict=True)) for k, v in overhead.items()
+    }
+    print("simulate() for 1 robot, 1 step, over 2000 calls [ms]:  median      min      p90")
+    for name, (median, best, p90) in overhead.items():
+        print(f"    {name:42s} {median:8.3f} {best:8.3f} {p90:8.3f}")
+    return ok
+
+
+def passwmr_pool_size() -> int:
+    """Threads of rayon's global pool: RAYON_NUM_THREADS, else the CPUs this process may use."""
+    env = os.environ.get("RAYON_NUM_THREADS", "")
+    return int(env) if env.isdigit() and int(env) > 0 else machine()["usable_cpus"]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="few robots, short run: agreement only, no timing"
+    )
+    parser.add_argument("--json", metavar="PATH", help="write the results to PATH")
+    parser.add_argument("--robots", type=int, default=16384, help="robots of the main problem")
+    parser.add_argument("--t-end", type=float, default=10.0, help="horizon of the main problem [s]")
+    parser.add_argument(
+        "--numpy-robots",
+        type=int,
+        default=2048,
+        help="numpy runs the first this many robots (its cost per robot-step is flat above ~1000)",
+    )
+    parser.add_argument("--rss-child", nargs=2, metavar=("N", "T_END"), help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.rss_child:
+        rss_child(int(args.rss_child[0]), float(args.rss_child[1]))
+        return 0
+
+    try:
+        import numba
+    except ImportError:
+        print("numba is not installed for this Python (pip install numba); the benchmark needs it")
+        return 2
+    info = machine()
+    results = {"mode": "quick" if args.quick else "full", "machine": {**info, "numba": numba.__version__},
+               "load_average_start": load_average()}  # fmt: skip
+    print(f"machine: {info['cpu']}, {info['logical_cpus']} logical CPUs ({info['usable_cpus']} usable); "
+          f"passwmr kernel {info['kernel']} ({info['kernel_choice']}; available: "
+          f"{', '.join(info['kernels_available'])})")  # fmt: skip
+    print(f"versions: passwmr {info['passwmr']}, numba {numba.__version__}, numpy {info['numpy']}, "
+          f"Python {info['python']}; load average {results['load_average_start']}")  # fmt: skip
+    n_numpy = min(args.numpy_robots, args.robots)
+    ok = quick(results) if args.quick else full(results, args.robots, args.t_end, n_numpy)
+    results["load_average_end"] = load_average()
+    if not args.quick:
+        print(f"load average at the end: {results['load_average_end']}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=2, default=str) + "\n")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
