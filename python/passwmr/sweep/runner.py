@@ -8,6 +8,10 @@
    the sweep before anything runs, with the spec key named;
 3. runs the chunks not yet finished, each written as one robots part and one switches part.
 
+`plan` does steps 1 and 2 and lists the chunks left; `write` writes computed chunks with the
+progress line. `run` computes the chunks here; distributed.py computes them on a Dask cluster and
+hands them to the same `write`, so the two make the same dataset.
+
 A chunk's numbers depend only on the spec and the robot ids (sampling.py), and each robot is
 integrated alone by the core, so the dataset is the same for any chunk size, thread count, or
 number of interruptions.
@@ -17,6 +21,8 @@ from __future__ import annotations
 
 import datetime as _dt
 import re
+from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -41,16 +47,24 @@ def versions() -> dict[str, str]:
     return {"passwmr": __version__, "numpy": np.__version__, "scipy": scipy.__version__}
 
 
-def run(
-    spec: Spec,
-    out,
-    *,
-    chunk: int = 1024,
-    threads: int | None = None,
-    progress: bool | None = True,
-    stream=None,
-) -> Store:
-    """Run (or finish) `spec` into directory `out`; returns the Store of the finished sweep."""
+@dataclass(frozen=True)
+class Plan:
+    """A sweep directory made ready: the spec checked against it, and the chunks still to run."""
+
+    spec: Spec
+    store: Store
+    run: dict  # the [run] table of sweep.toml: versions, seed, start
+    meta: dict[bytes, bytes]  # the key-value metadata of every part
+    todo: list[tuple[int, int]]
+
+    @property
+    def done(self) -> int:
+        """Robots finished by earlier runs."""
+        return self.spec.n_robots - sum(b - a for a, b in self.todo)
+
+
+def plan(spec: Spec, out, *, chunk: int = 1024, threads: int | None = None) -> Plan:
+    """Steps 1 and 2 of the module docstring, then the chunks not yet finished, in robot order."""
     if chunk < 1:
         raise InvalidInputError(f"chunk = {chunk}: must be >= 1")
     store = Store(out)
@@ -61,21 +75,41 @@ def run(
     run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
     store.initialize(spec, run_meta)
     store.clean()
-    meta = metadata(spec, run_meta)
+    gaps = _gaps(store.finished(), spec.n_robots)
+    todo = [(a, min(a + chunk, stop)) for start, stop in gaps for a in range(start, stop, chunk)]
+    return Plan(spec, store, run_meta, metadata(spec, run_meta), todo)
 
-    finished = store.finished()
-    todo = [(a, min(a + chunk, b)) for a, b in _gaps(finished, spec.n_robots) for a in range(a, b, chunk)]
-    done = spec.n_robots - sum(b - a for a, b in todo)
-    bar = Progress(spec.n_robots, done, label=spec.name, stream=stream) if progress else None
-    design = sampling.Design(spec)
-    for a, b in todo:
-        robots, switches = simulate_chunk(spec, a, b, design, threads=threads)
-        store.write(a, b, robots, switches, meta)
+
+def write(
+    plan: Plan, chunks: Iterable[tuple[int, int, pd.DataFrame, pd.DataFrame]], *, progress=True, stream=None
+) -> Store:
+    """Write each (start, stop, robots, switches) as it comes, with the progress line; the one writer of
+    a sweep, whichever way its chunks were computed."""
+    spec = plan.spec
+    bar = Progress(spec.n_robots, plan.done, label=spec.name, stream=stream) if progress else None
+    for a, b, robots, switches in chunks:
+        plan.store.write(a, b, robots, switches, plan.meta)
         if bar:
             bar.update(b - a)
     if bar:
         bar.close()
-    return store
+    return plan.store
+
+
+def run(
+    spec: Spec,
+    out,
+    *,
+    chunk: int = 1024,
+    threads: int | None = None,
+    progress: bool | None = True,
+    stream=None,
+) -> Store:
+    """Run (or finish) `spec` into directory `out`; returns the Store of the finished sweep."""
+    ready = plan(spec, out, chunk=chunk, threads=threads)
+    design = sampling.Design(spec)
+    chunks = ((a, b, *simulate_chunk(spec, a, b, design, threads=threads)) for a, b in ready.todo)
+    return write(ready, chunks, progress=progress, stream=stream)
 
 
 def simulate_chunk(

@@ -1,0 +1,212 @@
+"""Run the chunks of a sweep as Dask tasks, for sweeps that outgrow one machine (docs/dask.md).
+
+    run(spec, out, "local:4")            a LocalCluster of 4 worker processes on this machine
+    run(spec, out, "tcp://host:8786")    a running scheduler (or a scheduler file, *.json)
+    run(spec, out, client)               a distributed.Client you made
+
+Workers compute chunks (`runner.simulate_chunk`) and return the two tables; this process, the
+client, writes them with the same `runner.plan` and `runner.write` as a local run. So the
+dataset has a local run's layout and content by construction, and:
+
+- a worker killed mid-sweep loses only results it had not handed back; the scheduler reruns its
+  tasks elsewhere, and since only the client writes, each part is written once, atomically;
+- the client killed, the finished parts are on disk and a rerun plans only the rest, as a local
+  run does; the work lost is that of the chunks in flight.
+
+Task keys are a function of the spec and the chunk ("passwmr-chunk-<spec hash>-<start>-<stop>"),
+so the dashboard names what runs, and two clients asking for one chunk at once share one task.
+
+The results funnel through the client (no shared filesystem needed, but the client's bandwidth
+bounds the output rate); a bounded number of chunks is in flight, so its memory stays bounded too.
+dask and distributed are an optional extra, `pip install "passwmr[dask]"`.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import socket
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import closing, contextmanager
+from pathlib import Path
+
+from ..errors import InvalidInputError, PasswmrError
+from . import runner, sampling
+from .dataset import Store
+from .spec import Spec, parse
+
+LOCAL = "local:"
+_REFRESH = 1.0  # seconds between looks at the cluster's size, which may grow or shrink
+
+
+class DaskMissingError(PasswmrError, ImportError):
+    """dask.distributed is not installed."""
+
+
+def run(
+    spec: Spec,
+    out,
+    cluster,
+    *,
+    chunk: int = 1024,
+    threads: int | None = 1,
+    in_flight: int | None = None,
+    progress: bool | None = True,
+    stream=None,
+) -> Store:
+    """Run (or finish) `spec` into directory `out` on a Dask cluster; returns the finished Store.
+
+    `cluster` is "local:N", a scheduler address or scheduler file, or a `distributed.Client`.
+    `threads` is the core's thread count inside each task: 1 (the default) fits one task per
+    worker thread. `in_flight` bounds the chunks submitted and not yet written (default: twice the
+    cluster's threads, at least 4), which bounds the results held in memory.
+    """
+    _target(cluster)  # a wrong argument is named before anything runs
+    if threads is not None and threads < 1:
+        raise InvalidInputError(f"threads = {threads}: must be >= 1")
+    if in_flight is not None and in_flight < 1:
+        raise InvalidInputError(f"in_flight = {in_flight}: must be >= 1")
+    ready = runner.plan(spec, out, chunk=chunk)  # validated here, before any cluster starts
+    if not ready.todo:
+        return runner.write(ready, [], progress=progress, stream=stream)
+    with connect(cluster) as client, closing(_computed(client, ready, threads, in_flight)) as chunks:
+        return runner.write(ready, chunks, progress=progress, stream=stream)
+
+
+@contextmanager
+def connect(cluster) -> Iterator:
+    """A Client for "local:N" (closing the cluster after), an address or scheduler file, or a Client."""
+    distributed = _distributed()
+    kind, where = _target(cluster)
+    if kind == "client":
+        yield where
+        return
+    if kind == "local":
+        # one thread per worker, one core-thread per task (threads=1): no oversubscription
+        with distributed.LocalCluster(n_workers=where, threads_per_worker=1, processes=True) as local:
+            with distributed.Client(local) as client:
+                _announce(client)
+                yield client
+        return
+    try:
+        client = distributed.Client(scheduler_file=where) if kind == "file" else distributed.Client(where)
+    except (OSError, ValueError) as exc:  # a timeout is an OSError; a malformed address a ValueError
+        raise PasswmrError(f"--dask {where}: cannot connect to the scheduler: {exc}") from None
+    with client:
+        _announce(client)
+        yield client
+
+
+def _target(cluster) -> tuple:
+    """("client", Client), ("local", N), ("file", path) or ("address", address)."""
+    distributed = _distributed()
+    if isinstance(cluster, distributed.Client):
+        return "client", cluster
+    where = str(cluster)
+    if where.startswith(LOCAL):
+        n = where[len(LOCAL) :]
+        if not n.isdigit() or int(n) < 1:
+            raise InvalidInputError(f"--dask {where}: local:N needs N >= 1 worker processes")
+        return "local", int(n)
+    if where.endswith(".json"):
+        if not Path(where).is_file():  # Client(scheduler_file=) would wait for it forever
+            raise InvalidInputError(f"--dask {where}: no such scheduler file")
+        return "file", where
+    return "address", where
+
+
+def spec_key(spec: Spec) -> str:
+    """A short hash of the canonical spec: with the chunk bounds, the key of a chunk's task."""
+    return hashlib.sha256(spec.to_toml().encode()).hexdigest()[:16]
+
+
+def compute_chunk(text: str, start: int, stop: int, threads: int | None):
+    """The task: the tables of robots start..stop-1 of the spec in canonical TOML `text`, and what
+    the client checks of the worker (its versions, its host)."""
+    spec, design = _design(text)
+    robots, switches = runner.simulate_chunk(spec, start, stop, design, threads=threads)
+    return robots, switches, runner.versions(), socket.gethostname()
+
+
+@functools.lru_cache(maxsize=4)
+def _design(text: str) -> tuple[Spec, sampling.Design]:
+    # one Design per spec and worker process: the "lhs" method builds its whole hypercube once
+    spec = parse(text)
+    return spec, sampling.Design(spec)
+
+
+def _computed(client, ready: runner.Plan, threads: int | None, in_flight: int | None):
+    """Yield (start, stop, robots, switches) as tasks finish, keeping a bounded number in flight."""
+    distributed = _distributed()
+    text, key = ready.spec.to_toml(), spec_key(ready.spec)
+    todo = iter(ready.todo)
+    pending: dict[str, tuple[object, int, int]] = {}  # task key -> (future, start, stop)
+    # with_results: the client fetches finished results in the background while it writes
+    finished = distributed.as_completed(loop=client.loop, with_results=True, raise_errors=False)
+    limit, looked = 0, -float("inf")
+
+    def top_up() -> None:
+        nonlocal limit, looked
+        if in_flight is None and time.monotonic() - looked > _REFRESH:  # the cluster may scale
+            limit, looked = max(4, 2 * sum(client.nthreads().values())), time.monotonic()
+        while len(pending) < (in_flight or limit):
+            chunk = next(todo, None)
+            if chunk is None:
+                return
+            a, b = chunk
+            future = client.submit(compute_chunk, text, a, b, threads, key=f"passwmr-chunk-{key}-{a}-{b}")
+            pending[future.key] = (future, a, b)
+            finished.add(future)
+
+    try:
+        top_up()
+        for future, result in finished:
+            _, a, b = pending[future.key]
+            if future.status == "error":  # left in `pending`, so released below like the rest
+                _, exc, traceback = result
+                if isinstance(exc, distributed.KilledWorker):
+                    raise PasswmrError(
+                        f"robots {a}..{b - 1}: workers kept dying while running this chunk ({exc}); "
+                        "running out of memory is the usual cause: use a smaller --chunk or give "
+                        "each worker more memory, then rerun to resume"
+                    ) from None
+                raise exc.with_traceback(traceback)
+            del pending[future.key]
+            future.release()
+            robots, switches, remote, host = result
+            _check_versions(ready.run, remote, host)
+            yield a, b, robots, switches
+            top_up()
+    finally:  # stopped early (an error, Ctrl-C): drop what is still queued or running
+        if pending:
+            client.cancel([future for future, _, _ in pending.values()])
+
+
+def _check_versions(run: dict, remote: dict, host: str) -> None:
+    differ = [f"{k} {v} there, {run.get(k)} in the sweep" for k, v in remote.items() if run.get(k) != v]
+    if differ:
+        raise PasswmrError(
+            f"a worker on {host} could change the numbers: " + ", ".join(differ)
+            + "; install the sweep's versions on every worker"
+        )  # fmt: skip
+
+
+def _announce(client) -> None:
+    info = client.scheduler_info()
+    text = f"dask: {client.scheduler.address}, {len(info.get('workers', {}))} workers now"
+    if "dashboard" in info.get("services", {}):  # served only where bokeh is installed
+        text += f", dashboard {client.dashboard_link}"
+    print(text, file=sys.stderr)
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError as exc:
+        raise DaskMissingError(
+            f"--dask needs dask.distributed ({exc}): pip install 'passwmr[dask]' "
+            "(or pip install dask distributed)"
+        ) from None
+    return distributed
