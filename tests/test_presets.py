@@ -24,12 +24,13 @@ def run(name: str, impl: str = "core", **overrides):
 
 
 def test_names_and_fresh_presets():
-    assert presets.names() == ["fig4", "fig5", "rotating"]
+    assert presets.names() == ["fig4", "fig5", "rotating", "fig6"]
     a = presets.get("fig4")
     a.robots["b"] = -1.0
     assert presets.get("fig4").robots["b"] > 0
-    with pytest.raises(passwmr.InvalidInputError, match="no preset 'fig6'"):
-        presets.get("fig6")
+    with pytest.raises(passwmr.InvalidInputError, match="no preset 'fig7'"):
+        presets.get("fig7")
+    assert presets.get("fig6").robots["team"].nunique() == 1  # a team preset (Sec. V)
     assert set(presets.get("fig5").robots) <= set(passwmr.COLUMNS)
 
 

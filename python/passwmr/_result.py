@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import pandas as pd
 
 SUMMARY_OUTPUTS = (
@@ -29,8 +30,12 @@ class Result:
 
 
 def build(inputs: dict, outputs: dict, switches: dict, trajectory: dict | None) -> Result:
-    """Assemble a Result from column dictionaries (input columns, then outputs; c_m as used)."""
-    summary = {k: v for k, v in inputs.items() if k != "c_m"}
+    """Assemble a Result from column dictionaries (input columns, then outputs; c_m as used).
+
+    An input column of one value (a compact default) is spread over the robots here.
+    """
+    n = len(outputs["status"])
+    summary = {k: np.broadcast_to(v, (n,)) for k, v in inputs.items() if k != "c_m"}
     summary.update({k: outputs[k] for k in SUMMARY_OUTPUTS})
     frame = pd.DataFrame(summary)
     traj = None if trajectory is None else pd.DataFrame({k: trajectory[k] for k in TRAJECTORY_COLUMNS})

@@ -58,8 +58,12 @@ DEFAULTS: dict[str, float] = {
 COLUMNS: tuple[str, ...] = REQUIRED + tuple(DEFAULTS)
 
 
-def to_columns(robots) -> dict[str, np.ndarray]:
-    """Every column of COLUMNS as a contiguous float64 array of one common length."""
+def to_columns(robots, *, compact: bool = False) -> dict[str, np.ndarray]:
+    """Every column of COLUMNS as a contiguous float64 array of one common length n.
+
+    With `compact`, a default or a scalar stays an array of one value, which the core reads as
+    the value of every robot: a batch of a million robots does not carry 30 constant columns.
+    """
     if hasattr(robots, "to_dict") and hasattr(robots, "columns"):  # a pandas DataFrame
         items = {str(c): robots[c].to_numpy() for c in robots.columns}
     elif isinstance(robots, Mapping):
@@ -100,6 +104,7 @@ def to_columns(robots) -> dict[str, np.ndarray]:
 
     columns = {}
     for name in COLUMNS:
-        value = arrays.get(name, DEFAULTS.get(name))
-        columns[name] = np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)))
+        value = np.asarray(arrays.get(name, DEFAULTS.get(name)), dtype=np.float64)
+        shape = (1,) if compact and value.ndim == 0 else (n,)
+        columns[name] = np.ascontiguousarray(np.broadcast_to(value, shape))
     return columns

@@ -33,7 +33,7 @@ def simulate(
     ends with status "collided". docs/semantics.md defines every output column and the
     robustness options (estimates, torque limit, sensor noise, sampled-data control).
     """
-    columns = to_columns(robots)
+    columns = to_columns(robots, compact=True)
     summary, switches, trajectory = _core.simulate(
         columns, float(dt), float(t_end), str(supervisor), bool(decouple),
         int(log_switches), record_every, threads, str(controller),

@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::params::{Robot, Settings};
-use crate::run::{RobotRun, run_pack};
+use crate::params::{Robot, Settings, robots_from_columns};
+use crate::run::{Outcome, RobotRun, Sample, SwitchRecord, run_pack};
 
 /// Robots per rayon task: a few packs, enough to amortize the task, small enough to balance.
 const TASK: usize = 32;
@@ -165,4 +165,95 @@ pub fn run_batch_with(
         Some(runs) if !cancel.load(Ordering::Relaxed) => Ok(runs),
         _ => Err(Error::Interrupted),
     }
+}
+
+/// Robots validated and run at a time by [`run_columns`]: memory then stays proportional to the
+/// outputs, not to the per-robot working state of the whole batch.
+const CHUNK: usize = 1 << 16;
+
+/// What a batch reports: a summary per robot, and the logged switches and samples with the
+/// index of their robot.
+#[derive(Debug, Default)]
+pub struct BatchOutput {
+    pub outcomes: Vec<Outcome>,
+    pub switches: Vec<(usize, SwitchRecord)>,
+    pub trajectory: Vec<(usize, Sample)>,
+}
+
+/// The columns of robots start..stop (a column of one value is shared by all).
+fn chunk<'a>(columns: &[&'a [f64]], start: usize, stop: usize) -> Vec<&'a [f64]> {
+    columns
+        .iter()
+        .map(|c| if c.len() == 1 { *c } else { &c[start..stop] })
+        .collect()
+}
+
+fn offset(error: Error, start: usize, columns: &[&[f64]]) -> Error {
+    match error {
+        Error::InvalidValue {
+            field,
+            robot,
+            value,
+            reason,
+        } => {
+            let shared = crate::COLUMNS
+                .iter()
+                .position(|c| *c == field)
+                .is_some_and(|j| columns[j].len() == 1);
+            let robot = if shared { robot } else { robot + start };
+            Error::InvalidValue {
+                field,
+                robot,
+                value,
+                reason,
+            }
+        }
+        other => other,
+    }
+}
+
+fn batch_len(columns: &[&[f64]]) -> usize {
+    columns.iter().map(|c| c.len()).max().unwrap_or(0)
+}
+
+/// Check every robot of the columns (see [`robots_from_columns`]) without running any.
+pub fn validate_columns(columns: &[&[f64]], settings: &Settings) -> Result<(), Error> {
+    let n = batch_len(columns);
+    settings.validate()?;
+    for start in (0..n).step_by(CHUNK) {
+        let stop = (start + CHUNK).min(n);
+        robots_from_columns(&chunk(columns, start, stop), settings)
+            .map_err(|e| offset(e, start, columns))?;
+    }
+    Ok(())
+}
+
+/// Validate and run the robots of the columns chunk by chunk, in input order.
+pub fn run_columns(
+    columns: &[&[f64]],
+    settings: &Settings,
+    threads: Option<usize>,
+    cancel: &AtomicBool,
+) -> Result<BatchOutput, Error> {
+    let n = batch_len(columns);
+    let mut out = BatchOutput {
+        outcomes: Vec::with_capacity(n),
+        ..BatchOutput::default()
+    };
+    for start in (0..n).step_by(CHUNK) {
+        let stop = (start + CHUNK).min(n);
+        let robots = robots_from_columns(&chunk(columns, start, stop), settings)
+            .map_err(|e| offset(e, start, columns))?;
+        for (i, run) in run_batch(&robots, settings, threads, cancel)?
+            .into_iter()
+            .enumerate()
+        {
+            out.outcomes.push(run.outcome);
+            out.switches
+                .extend(run.switches.into_iter().map(|s| (start + i, s)));
+            out.trajectory
+                .extend(run.trajectory.into_iter().map(|s| (start + i, s)));
+        }
+    }
+    Ok(out)
 }

@@ -81,7 +81,8 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
     }
 }
 
-impl<const L: usize, P: Potential<Lanes<L>>> VectorField<Lanes<L>, 5> for Drive<'_, L, P> {
+/// By reference: RK4 then takes a pointer, not a copy of the pack's drive, at every step.
+impl<const L: usize, P: Potential<Lanes<L>>> VectorField<Lanes<L>, 5> for &Drive<'_, L, P> {
     #[inline(always)]
     fn eval(&self, z: &State<Lanes<L>>) -> State<Lanes<L>> {
         let (u, heading) = self.input(z);

@@ -20,7 +20,7 @@ pub mod sphere_world;
 pub mod supervisor;
 pub mod team;
 
-pub use batch::{Kernel, run_batch, run_batch_with};
+pub use batch::{BatchOutput, Kernel, run_batch, run_batch_with, run_columns, validate_columns};
 pub use error::Error;
 pub use params::{COLUMNS, Controller, Robot, Settings, robots_from_columns};
 pub use run::{Outcome, RobotRun, Sample, Status, SwitchRecord, run_robot};

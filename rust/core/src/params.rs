@@ -6,8 +6,8 @@ use crate::bounds::{cm_bound, kappa_max};
 use crate::control::{ControlLaw, Gains};
 use crate::error::Error;
 use crate::model::{Plant, State};
-use crate::potential::Quadratic;
 use crate::potential::Potential;
+use crate::potential::Quadratic;
 use crate::sensor::Sensor;
 use crate::sphere_world::{SphereWorld, World};
 use crate::supervisor::{Supervisor, SupervisorKind};
@@ -227,14 +227,15 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
             reason: format!("expected the {} columns {:?}", COLUMNS.len(), COLUMNS),
         });
     }
-    let n = columns[0].len();
+    // A column of one value holds it for every robot (a default or a scalar, not copied n times).
+    let n = columns.iter().map(|c| c.len()).max().unwrap_or(0);
     let col = |name: &str| columns[COLUMNS.iter().position(|c| *c == name).unwrap_or(0)];
     for (name, values) in COLUMNS.iter().zip(columns) {
-        if values.len() != n {
+        if values.len() != n && values.len() != 1 {
             return Err(Error::InvalidSetting {
                 name: "columns",
                 value: format!("{name} has {} values", values.len()),
-                reason: format!("every column must have the {n} values of x0"),
+                reason: format!("every column must have 1 or {n} values"),
             });
         }
         for (robot, &value) in values.iter().enumerate() {
@@ -273,7 +274,10 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
     }
     (0..n)
         .map(|i| {
-            let get = |name: &str| col(name)[i];
+            let get = |name: &str| {
+                let values = col(name);
+                values[if values.len() == 1 { 0 } else { i }]
+            };
             let robot = Robot {
                 initial: State::from([get("x0"), get("y0"), get("theta0"), get("v0"), get("w0")]),
                 sigma0: get("sigma0") as u8,
@@ -337,7 +341,10 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
 fn in_free_space(world: &World, robot: &Robot, i: usize) -> Result<(), Error> {
     let p = robot.potential;
     let space = SphereWorld::new(world, p.k_v, p.x_d, p.y_d);
-    let points = [("x0", robot.initial[0], robot.initial[1]), ("x_d", p.x_d, p.y_d)];
+    let points = [
+        ("x0", robot.initial[0], robot.initial[1]),
+        ("x_d", p.x_d, p.y_d),
+    ];
     for (field, x, y) in points {
         let clearance = space.clearance(x, y);
         if clearance <= 0.0 || clearance.is_nan() {

@@ -14,8 +14,8 @@ use crate::integrator::rk4_step_from;
 use crate::model::{Plant, State, THETA, V, X, Y};
 use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
-use crate::sphere_world::SphereWorld;
 use crate::real::{Lanes, Real, sin_cos};
+use crate::sphere_world::SphereWorld;
 use crate::supervisor::Supervisor;
 
 /// How often, in steps, a run looks at the cancel flag.
@@ -311,10 +311,14 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         drive.theta_sigma = theta_sigma;
         let (k1, u1) = drive.first_stage(&s);
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
-        s = rk4_step_from(drive, &s, k1, dt);
+        s = rk4_step_from(&drive, &s, k1, dt);
 
         // Measurement instants: every step, or every n_c steps where the control is sampled.
-        let instant: [bool; L] = std::array::from_fn(|i| n_c[i] == 0 || k % n_c[i] == 0);
+        let instant: [bool; L] = if options.sampled {
+            std::array::from_fn(|i| n_c[i] == 0 || k % n_c[i] == 0)
+        } else {
+            [true; L]
+        };
         if options.noisy {
             for i in (0..n).filter(|&i| instant[i]) {
                 let j = k.checked_div(n_c[i]).unwrap_or(k); // the measurement index
@@ -372,7 +376,11 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 let b = &mut books[i];
                 if !finite[i] {
                     let lost = lane_state(&s, i).iter().any(|c| !c.is_finite());
-                    b.status = if lost { Status::Diverged } else { Status::Collided };
+                    b.status = if lost {
+                        Status::Diverged
+                    } else {
+                        Status::Collided
+                    };
                     b.stopped_at = Some(lane_state(&s, i));
                     done[i] = true;
                     continue;

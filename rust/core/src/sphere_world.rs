@@ -43,14 +43,26 @@ impl World {
         for (i, o) in self.obstacles.iter().enumerate() {
             let (dx, dy) = (o.x - self.center.0, o.y - self.center.1);
             if !(o.r.is_finite() && o.r > 0.0 && o.x.is_finite() && o.y.is_finite()) {
-                return Err(bad("world.obstacles", i as f64, "obstacle i needs a finite centre and radius > 0"));
+                return Err(bad(
+                    "world.obstacles",
+                    i as f64,
+                    "obstacle i needs a finite centre and radius > 0",
+                ));
             }
             if dx.hypot(dy) + o.r >= self.radius {
-                return Err(bad("world.obstacles", i as f64, "obstacle i must lie inside the world"));
+                return Err(bad(
+                    "world.obstacles",
+                    i as f64,
+                    "obstacle i must lie inside the world",
+                ));
             }
             for (j, p) in self.obstacles.iter().enumerate().take(i) {
                 if (o.x - p.x).hypot(o.y - p.y) <= o.r + p.r {
-                    return Err(bad("world.obstacles", i as f64, &format!("obstacles {j} and i overlap")));
+                    return Err(bad(
+                        "world.obstacles",
+                        i as f64,
+                        &format!("obstacles {j} and i overlap"),
+                    ));
                 }
             }
         }
@@ -88,7 +100,13 @@ impl<'a, T: Real> SphereWorld<'a, T> {
     pub fn new(world: &'a World, k_v: T, x_d: T, y_d: T) -> Self {
         let (beta_goal, _) = world.beta(x_d, y_d);
         let scale = k_v * 0.5 * beta_goal.powf(1.0 / world.kappa);
-        Self { world, k_v, x_d, y_d, scale }
+        Self {
+            world,
+            k_v,
+            x_d,
+            y_d,
+            scale,
+        }
     }
 }
 

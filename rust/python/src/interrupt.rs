@@ -17,18 +17,22 @@ where
     F: FnOnce(&AtomicBool) -> T + Send,
 {
     let cancel = AtomicBool::new(false);
+    // Set by the worker before it wakes the caller: `is_finished` may still be false right
+    // after the wake-up, and waiting on it would cost a whole poll period.
+    let finished = AtomicBool::new(false);
     py.detach(|| {
         let caller = std::thread::current();
         std::thread::scope(|scope| {
             let worker = scope.spawn(|| {
                 let out = work(&cancel);
+                finished.store(true, Ordering::Release);
                 caller.unpark();
                 out
             });
             let mut signal = Ok(());
-            while !worker.is_finished() {
+            while !finished.load(Ordering::Acquire) {
                 std::thread::park_timeout(SIGNAL_POLL);
-                if signal.is_ok() && !worker.is_finished() {
+                if signal.is_ok() && !finished.load(Ordering::Acquire) {
                     signal = Python::attach(|py| py.check_signals());
                     if signal.is_err() {
                         cancel.store(true, Ordering::Relaxed);

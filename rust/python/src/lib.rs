@@ -8,11 +8,11 @@ mod team;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use numpy::{IntoPyArray, PyReadonlyArray1};
-use passwmr_core::{
-    COLUMNS, Controller, Error, Robot, RobotRun, Settings, SupervisorKind, robots_from_columns,
-    run_batch,
-};
 use passwmr_core::sphere_world::{Obstacle, World};
+use passwmr_core::{
+    COLUMNS, Controller, Error, Outcome, Sample, Settings, SupervisorKind, SwitchRecord,
+    run_columns, validate_columns,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -80,16 +80,19 @@ pub(crate) fn parse_settings(
 /// (passwmr.SphereWorld.as_dict).
 fn parse_world(world: &Bound<'_, PyDict>) -> PyResult<World> {
     let get = |key: &str| {
-        world.get_item(key)?.ok_or_else(|| {
-            pyo3::exceptions::PyKeyError::new_err(format!("world: {key:?} missing"))
-        })
+        world
+            .get_item(key)?
+            .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("world: {key:?} missing")))
     };
     let obstacles: Vec<(f64, f64, f64)> = get("obstacles")?.extract()?;
     Ok(World {
         center: get("center")?.extract()?,
         radius: get("radius")?.extract()?,
         kappa: get("kappa")?.extract()?,
-        obstacles: obstacles.into_iter().map(|(x, y, r)| Obstacle { x, y, r }).collect(),
+        obstacles: obstacles
+            .into_iter()
+            .map(|(x, y, r)| Obstacle { x, y, r })
+            .collect(),
     })
 }
 
@@ -106,10 +109,9 @@ fn extract_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonly
         .collect()
 }
 
+/// The settings of a single-robot batch, parsed while attached.
 #[allow(clippy::too_many_arguments)]
-fn prepare(
-    py: Python<'_>,
-    columns: &Bound<'_, PyDict>,
+fn settings_of(
     dt: f64,
     t_end: f64,
     supervisor: &str,
@@ -119,14 +121,9 @@ fn prepare(
     log_switches: i64,
     record_every: Option<i64>,
     threads: Option<i64>,
-) -> PyResult<(Vec<Robot>, Settings, Option<usize>)> {
+) -> PyResult<Result<(Settings, Option<usize>), Error>> {
     let world = world.map(parse_world).transpose()?;
-    let arrays = extract_columns(columns)?;
-    let slices = arrays
-        .iter()
-        .map(|a| a.as_slice().map_err(PyErr::from))
-        .collect::<PyResult<Vec<&[f64]>>>()?;
-    let checked = parse_settings(
+    Ok(parse_settings(
         dt,
         t_end,
         supervisor,
@@ -143,9 +140,21 @@ fn prepare(
                 value: format!("{controller:?}"),
                 reason: "expected \"switching\" or \"polar\"".into(),
             })?;
-        robots_from_columns(&slices, &settings).map(|robots| (robots, settings, threads))
-    });
-    checked.map_err(|e| to_pyerr(py, e))
+        Ok((settings, threads))
+    }))
+}
+
+/// The columns as the run reads them. A deliberate copy: the run reads its inputs with the
+/// interpreter detached, so it owns them (a column of one value stays one value).
+fn owned_columns(columns: &Bound<'_, PyDict>) -> PyResult<Vec<Vec<f64>>> {
+    extract_columns(columns)?
+        .iter()
+        .map(|a| Ok(a.as_slice()?.to_vec()))
+        .collect()
+}
+
+fn borrow(columns: &[Vec<f64>]) -> Vec<&[f64]> {
+    columns.iter().map(Vec::as_slice).collect()
 }
 
 /// Check the robots' columns and the settings as simulate would, raising InvalidInputError.
@@ -164,9 +173,8 @@ fn validate(
     controller: &str,
     world: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<()> {
-    prepare(
-        py,
-        columns,
+    let owned = owned_columns(columns)?;
+    let parsed = settings_of(
         dt,
         t_end,
         supervisor,
@@ -176,8 +184,10 @@ fn validate(
         log_switches,
         record_every,
         threads,
-    )
-    .map(|_| ())
+    )?;
+    parsed
+        .and_then(|(settings, _)| validate_columns(&borrow(&owned), &settings))
+        .map_err(|e| to_pyerr(py, e))
 }
 
 /// (summary, switches, trajectory) column dictionaries.
@@ -204,9 +214,9 @@ fn simulate<'py>(
     controller: &str,
     world: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Tables<'py>> {
-    let (robots, settings, threads) = prepare(
-        py,
-        columns,
+    let owned = owned_columns(columns)?;
+    let slices = borrow(&owned);
+    let (settings, threads) = settings_of(
         dt,
         t_end,
         supervisor,
@@ -216,16 +226,20 @@ fn simulate<'py>(
         log_switches,
         record_every,
         threads,
-    )?;
-    let runs = detach_interruptible(py, |cancel| run_batch(&robots, &settings, threads, cancel))?
-        .map_err(|e| to_pyerr(py, e))?;
+    )?
+    .and_then(|parsed| validate_columns(&slices, &parsed.0).map(|()| parsed))
+    .map_err(|e| to_pyerr(py, e))?;
+    let out = detach_interruptible(py, |cancel| {
+        run_columns(&slices, &settings, threads, cancel)
+    })?
+    .map_err(|e| to_pyerr(py, e))?;
     let trajectory = match settings.record_every {
-        Some(_) => Some(trajectory_columns(py, &runs)?),
+        Some(_) => Some(trajectory_columns(py, &out.trajectory)?),
         None => None,
     };
     Ok((
-        summary_columns(py, &runs)?,
-        switch_columns(py, &runs)?,
+        summary_columns(py, &out.outcomes)?,
+        switch_columns(py, &out.switches)?,
         trajectory,
     ))
 }
@@ -237,16 +251,12 @@ macro_rules! column {
     };
 }
 
-fn summary_columns<'py>(py: Python<'py>, runs: &[RobotRun]) -> PyResult<Bound<'py, PyDict>> {
+fn summary_columns<'py>(py: Python<'py>, outcomes: &[Outcome]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let o = || runs.iter().map(|r| &r.outcome);
+    let o = || outcomes.iter();
     for (j, name) in ["x", "y", "theta", "v", "w"].iter().enumerate() {
-        d.set_item(
-            name,
-            o().map(|o| o.state[j])
-                .collect::<Vec<f64>>()
-                .into_pyarray(py),
-        )?;
+        let values: Vec<f64> = o().map(|o| o.state[j]).collect();
+        d.set_item(name, values.into_pyarray(py))?;
     }
     column!(d, py, "sigma", o().map(|o| i64::from(o.sigma)));
     column!(d, py, "phi", o().map(|o| o.phi));
@@ -270,14 +280,13 @@ fn summary_columns<'py>(py: Python<'py>, runs: &[RobotRun]) -> PyResult<Bound<'p
     Ok(d)
 }
 
-fn switch_columns<'py>(py: Python<'py>, runs: &[RobotRun]) -> PyResult<Bound<'py, PyDict>> {
+fn switch_columns<'py>(
+    py: Python<'py>,
+    switches: &[(usize, SwitchRecord)],
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let e = || {
-        runs.iter()
-            .enumerate()
-            .flat_map(|(robot, r)| r.switches.iter().map(move |s| (robot, s)))
-    };
-    column!(d, py, "robot", e().map(|(robot, _)| robot as i64));
+    let e = || switches.iter();
+    column!(d, py, "robot", e().map(|(robot, _)| *robot as i64));
     column!(d, py, "i", e().map(|(_, s)| s.i as i64));
     column!(d, py, "k", e().map(|(_, s)| s.k as i64));
     column!(d, py, "t", e().map(|(_, s)| s.t));
@@ -292,23 +301,18 @@ fn switch_columns<'py>(py: Python<'py>, runs: &[RobotRun]) -> PyResult<Bound<'py
     Ok(d)
 }
 
-fn trajectory_columns<'py>(py: Python<'py>, runs: &[RobotRun]) -> PyResult<Bound<'py, PyDict>> {
+fn trajectory_columns<'py>(
+    py: Python<'py>,
+    samples: &[(usize, Sample)],
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let p = || {
-        runs.iter()
-            .enumerate()
-            .flat_map(|(robot, r)| r.trajectory.iter().map(move |s| (robot, s)))
-    };
-    column!(d, py, "robot", p().map(|(robot, _)| robot as i64));
+    let p = || samples.iter();
+    column!(d, py, "robot", p().map(|(robot, _)| *robot as i64));
     column!(d, py, "k", p().map(|(_, s)| s.k as i64));
     column!(d, py, "t", p().map(|(_, s)| s.t));
     for (j, name) in ["x", "y", "theta", "v", "w"].iter().enumerate() {
-        d.set_item(
-            name,
-            p().map(|(_, s)| s.state[j])
-                .collect::<Vec<f64>>()
-                .into_pyarray(py),
-        )?;
+        let values: Vec<f64> = p().map(|(_, s)| s.state[j]).collect();
+        d.set_item(name, values.into_pyarray(py))?;
     }
     column!(d, py, "sigma", p().map(|(_, s)| i64::from(s.sigma)));
     column!(d, py, "phi", p().map(|(_, s)| s.phi));
