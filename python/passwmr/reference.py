@@ -1,9 +1,17 @@
 """Pure-Python/numpy reference integrator: an independent check of the Rust core.
 
-It implements docs/semantics.md step by step and shares no numerical code with `rust/core`.
-Written for clarity, vectorized over robots: one float64 array per state component, every robot
-steps together, and a robot that diverged is frozen by masking. Equation numbers are the paper's
-(D. J. Lee, "Passivity-Based Switching Control for Stabilization of Wheeled Mobile Robots").
+It implements docs/semantics.md step by step, robustness options included, and shares no numerical
+code with `rust/core`. Written for clarity, vectorized over robots: one float64 array per state
+component, every robot steps together, and a robot that diverged is frozen by masking. Equation
+numbers are the paper's (D. J. Lee, "Passivity-Based Switching Control for Stabilization of Wheeled
+Mobile Robots").
+
+The robustness options (docs/semantics.md, "Robustness options"), each off at its default:
+- the controller's estimates m_hat, inertia_hat, d_hat (NaN: the true value);
+- the wheel-torque limit tau_max, with wheel_r, wheel_c (Sec. II);
+- seeded sensor noise noise_x..noise_w from the counter-based stream of noise_seed;
+- sampled-data control with period t_c (zero-order hold; the supervisor runs at the samples only);
+- the baseline controller="polar" (Aicardi et al. 1995 with an inner velocity loop).
 """
 
 from __future__ import annotations
@@ -15,7 +23,26 @@ import numpy as np
 from . import _result
 from ._robots import to_columns
 
-__all__ = ["cm_bound", "control_law", "phi_v", "plant", "rk4_step", "simulate", "supervise"]
+__all__ = [
+    "box_muller",
+    "cm_bound",
+    "control_law",
+    "estimate",
+    "measurement_error",
+    "phi_v",
+    "plant",
+    "polar_law",
+    "rk4_step",
+    "saturate",
+    "simulate",
+    "splitmix64",
+    "supervise",
+    "uniform",
+    "wrap",
+]
+
+STATE = ("x", "y", "theta", "v", "w")
+NOISE = ("noise_x", "noise_y", "noise_theta", "noise_v", "noise_w")
 
 
 def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
@@ -39,15 +66,110 @@ def phi_v(x, y, p):
     return p["k_v"] / 2 * ((x - p["x_d"]) ** 2 + (y - p["y_d"]) ** 2)
 
 
+def estimate(p, name):
+    """The controller's estimate of `name` (m, inertia, d): the column name_hat, the truth where NaN."""
+    hat = p.get(name + "_hat")
+    return p[name] if hat is None else np.where(np.isnan(hat), p[name], hat)
+
+
+# ---------------------------------------------------------------------------------------------
+# The controllers, on the state as measured.
+
+
 def control_law(state, theta_sigma, p, decouple):
-    """Control (6): the decoupling term (Q nu, if decouple) minus damping, potential and spring."""
+    """Control (6): the decoupling term (Q_hat nu, if decouple) minus damping, potential and spring.
+
+    The decoupling term uses the estimates m_hat, d_hat; (6) never uses the inertia.
+    """
     x, y, theta, v, w = state
+    m_hat, d_hat = estimate(p, "m"), estimate(p, "d")
     gx = p["k_v"] * (x - p["x_d"])  # d phi_v / dx
     gy = p["k_v"] * (y - p["y_d"])  # d phi_v / dy
     on = 1.0 if decouple else 0.0
-    u_v = -p["m"] * p["d"] * w * w * on - (p["b"] * v + gx * np.cos(theta) + gy * np.sin(theta))
-    u_w = p["m"] * p["d"] * w * v * on - (p["b_w"] * w + p["k_w"] * (theta - theta_sigma))
+    u_v = -m_hat * d_hat * w * w * on - (p["b"] * v + gx * np.cos(theta) + gy * np.sin(theta))
+    u_w = m_hat * d_hat * w * v * on - (p["b_w"] * w + p["k_w"] * (theta - theta_sigma))
     return u_v, u_w
+
+
+def wrap(angle):
+    """An angle wrapped to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
+
+
+def polar_law(state, p):
+    """The baseline: the polar posture law of Aicardi et al. (1995) towards (x_d, y_d) with heading
+    theta1, the kinematic commands (v_ref, w_ref) tracked by an inner velocity loop on the plant (2):
+    u = Q_hat nu + (m_hat k_inner (v_ref - v), inertia_hat k_inner (w_ref - w)).
+    """
+    x, y, theta, v, w = state
+    m_hat, inertia_hat, d_hat = estimate(p, "m"), estimate(p, "inertia"), estimate(p, "d")
+    e_x, e_y = p["x_d"] - x, p["y_d"] - y
+    rho = np.sqrt(e_x**2 + e_y**2)  # distance to the goal
+    psi = np.arctan2(e_y, e_x)  # bearing of the goal
+    alpha = wrap(psi - theta)  # the goal's bearing seen from the robot's heading
+    vartheta = wrap(psi - p["theta1"])  # the goal's bearing seen from the target heading
+    sinc = np.divide(np.sin(alpha), alpha, out=np.ones_like(alpha), where=alpha != 0)  # sin(a)/a
+    v_ref = p["k_rho"] * np.cos(alpha) * rho
+    w_ref = p["k_alpha"] * alpha + p["k_rho"] * (np.cos(alpha) * sinc) * (alpha + p["k_beta"] * vartheta)
+    u_v = -m_hat * d_hat * w * w + m_hat * p["k_inner"] * (v_ref - v)
+    u_w = m_hat * d_hat * w * v + inertia_hat * p["k_inner"] * (w_ref - w)
+    return u_v, u_w
+
+
+def saturate(u, p):
+    """The wheels (Sec. II): each wheel torque clipped to [-tau_max, tau_max]; skipped where tau_max is inf.
+
+    tau_r = r/2 (u_v + u_w/c), tau_l = r/2 (u_v - u_w/c); u_v = (tau_r + tau_l)/r, u_w = c (tau_r - tau_l)/r.
+    """
+    u_v, u_w = u
+    r, c, tau_max = p["wheel_r"], p["wheel_c"], p["tau_max"]
+    tau_r = np.clip(r / 2 * (u_v + u_w / c), -tau_max, tau_max)
+    tau_l = np.clip(r / 2 * (u_v - u_w / c), -tau_max, tau_max)
+    limited = np.isfinite(tau_max)
+    return np.where(limited, (tau_r + tau_l) / r, u_v), np.where(limited, c * (tau_r - tau_l) / r, u_w)
+
+
+# ---------------------------------------------------------------------------------------------
+# The sensor: SplitMix64 counters and Box-Muller, bit for bit as docs/semantics.md specifies.
+
+_GOLDEN_GAMMA = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+
+
+def splitmix64(x):
+    """The SplitMix64 finalizer h, elementwise on uint64 (wrapping arithmetic, mod 2^64)."""
+    x = np.atleast_1d(np.asarray(x, dtype=np.uint64)) + _GOLDEN_GAMMA  # arrays wrap silently
+    x = (x ^ (x >> np.uint64(30))) * _MIX1
+    x = (x ^ (x >> np.uint64(27))) * _MIX2
+    return x ^ (x >> np.uint64(31))
+
+
+def uniform(i):
+    """U(i) = (h(i) >> 11) * 2^-53 in [0, 1): the top 53 bits of h(i)."""
+    return (splitmix64(i) >> np.uint64(11)).astype(np.float64) * 2.0**-53
+
+
+def box_muller(u1, u2):
+    """A standard normal from two uniforms: sqrt(-2 ln(1 - u1)) cos(2 pi u2)."""
+    return np.sqrt(-2.0 * np.log(1.0 - u1)) * np.cos(2.0 * np.pi * u2)
+
+
+def measurement_error(key, j, p):
+    """n_j, the measurement error at measurement j (per robot): component c (x, y, theta, v, w = 0..4)
+    is noise_c * sqrt(-2 ln(1 - u1)) cos(2 pi u2), u1 = U(key + 10 j + 2 c), u2 = U(key + 10 j + 2 c + 1).
+    """
+    base = key + np.uint64(10) * np.asarray(j, dtype=np.uint64)  # key + 10 j
+    offsets = np.arange(10, dtype=np.uint64).reshape((10,) + (1,) * base.ndim)  # 2 c and 2 c + 1
+    u = uniform(base + offsets)
+    u1, u2 = u[0::2], u[1::2]  # row c: the two uniforms of component c
+    sd = np.stack([np.broadcast_to(p[name], base.shape) for name in NOISE])
+    error = np.where(sd == 0, 0.0, sd * box_muller(u1, u2))  # no noise, no draw
+    return tuple(error)
+
+
+# ---------------------------------------------------------------------------------------------
+# The plant, the integrator and the supervisor.
 
 
 def plant(state, u, p):
@@ -63,21 +185,16 @@ def plant(state, u, p):
     )
 
 
-def closed_loop(state, theta_sigma, p, decouple):
-    """The right-hand side of (1)-(2) under (6), sigma held."""
-    return plant(state, control_law(state, theta_sigma, p, decouple), p)
-
-
-def rk4_step(state, theta_sigma, p, decouple, dt):
-    """One classical Runge-Kutta 4 step of length dt with theta_sigma held over the step."""
+def rk4_step(state, field, dt, k1=None):
+    """One classical Runge-Kutta 4 step of s' = field(s) of length dt (k1 = field(state) if given)."""
 
     def shifted(h, k):
         return tuple(s + h * ks for s, ks in zip(state, k, strict=True))
 
-    k1 = closed_loop(state, theta_sigma, p, decouple)
-    k2 = closed_loop(shifted(dt / 2, k1), theta_sigma, p, decouple)
-    k3 = closed_loop(shifted(dt / 2, k2), theta_sigma, p, decouple)
-    k4 = closed_loop(shifted(dt, k3), theta_sigma, p, decouple)
+    k1 = field(state) if k1 is None else k1
+    k2 = field(shifted(dt / 2, k1))
+    k3 = field(shifted(dt / 2, k2))
+    k4 = field(shifted(dt, k3))
     return tuple(
         s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
     )
@@ -94,7 +211,8 @@ def distance_to_m(x, y, theta_s, x_d, y_d):
 
 
 def supervise(k, sigma, k_last, x, y, phi, kappa_v, p, rule):
-    """The switching logic of Theorem 1 ("theorem") or dwell time alone ("dwell") at step k.
+    """The switching logic of Theorem 1 ("theorem") or dwell time alone ("dwell") at step k, on what
+    the supervisor sees (x, y, phi, kappa_v as measured; kappa_v and p["kappa_max"] with m_hat).
 
     Returns (switch, premise, dist_old) as arrays over robots; premise = conditions 1) and 2).
     """
@@ -108,14 +226,15 @@ def supervise(k, sigma, k_last, x, y, phi, kappa_v, p, rule):
 
 
 def simulate(robots, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
-             log_switches=64, record_every=None, threads=None):  # fmt: skip
+             log_switches=64, record_every=None, threads=None, controller="switching"):  # fmt: skip
     """Reference twin of `passwmr.simulate` (threads is accepted and ignored)."""
     columns = to_columns(robots)
     from . import _core
 
-    _core.validate(columns, dt, t_end, supervisor, log_switches, record_every, threads)
+    _core.validate(columns, dt, t_end, supervisor, log_switches, record_every, threads,
+                   controller=controller)  # fmt: skip
     return _run(columns, dt=dt, t_end=t_end, supervisor=supervisor, decouple=decouple,
-                log_switches=log_switches, record_every=record_every)  # fmt: skip
+                log_switches=log_switches, record_every=record_every, controller=controller)  # fmt: skip
 
 
 def _concat(chunks, dtypes, order_by="robot"):
@@ -133,8 +252,13 @@ _TRAJ_DTYPES = {"robot": _I, "k": _I, "t": _F, "x": _F, "y": _F, "theta": _F, "v
                 "sigma": _I, "phi": _F, "kappa_v": _F}  # fmt: skip
 
 
+def _kappa_max(p, c_m, m):
+    """Condition 1)'s threshold 2 b^2 c_m^2 delta_o^2 / m (with the true m, or the estimate m_hat)."""
+    return 2 * p["b"] ** 2 * c_m**2 * p["delta_o"] ** 2 / m
+
+
 def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
-         log_switches=64, record_every=None):  # fmt: skip
+         log_switches=64, record_every=None, controller="switching"):  # fmt: skip
     """The batch run on validated columns (from `to_columns`); no validation here."""
     p = dict(columns)
     n = p["x0"].shape[0]
@@ -143,9 +267,40 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
     c_m = np.where(np.isnan(p["c_m"]), cm_bound(p["k_v"], p["theta1"], p["theta2"],
                                                  p["delta_o"], p["delta_m"]), p["c_m"])  # fmt: skip
     c_m = np.where(c_m > 0, c_m, np.nan)  # bound not > 0 (or NaN): "dwell" runs with c_m = NaN
-    p["kappa_max"] = 2 * p["b"] ** 2 * c_m**2 * p["delta_o"] ** 2 / p["m"]
+    m_hat = estimate(p, "m")
+    kappa_max_true = _kappa_max(p, c_m, p["m"])  # condition 1) as Theorem 1 states it (premise)
+    p["kappa_max"] = _kappa_max(p, c_m, m_hat)  # condition 1) as the supervisor runs it
     delta_o2 = p["delta_o"] ** 2
     robot = np.arange(n, dtype=np.int64)
+    polar = controller == "polar"
+
+    # The options, robot by robot.
+    n_c = np.floor(p["t_c"] / dt + 0.5).astype(np.int64)  # control period in steps; 0: continuous
+    sampled = n_c > 0
+    noisy = np.logical_or.reduce([p[name] > 0 for name in NOISE])
+    key = splitmix64(p["noise_seed"].astype(np.uint64))  # key = h(noise_seed)
+    any_noisy, any_sampled = bool(noisy.any()), bool(sampled.any())
+    any_limited = bool(np.isfinite(p["tau_max"]).any())
+
+    def measurement_index(k):
+        """j of the measurement at step k: k itself (t_c = 0), or k / n_c (at the samples)."""
+        return np.where(sampled, k // np.maximum(n_c, 1), k)
+
+    def measured(z, error):
+        """y = z + n, what the controller and the supervisor see."""
+        return tuple(a + e for a, e in zip(z, error, strict=True)) if any_noisy else z
+
+    def controller_output(y, theta_sigma):
+        """The controller on the measured state y, through the wheels' torque limit."""
+        u = polar_law(y, p) if polar else control_law(y, theta_sigma, p, decouple)
+        return saturate(u, p) if any_limited else u
+
+    def applied_input(z, theta_sigma, error, held):
+        """The input the plant receives at (RK4 stage) state z: held by the sampler, or u(z + n_k)."""
+        u = controller_output(measured(z, error), theta_sigma)
+        if not any_sampled:
+            return u
+        return tuple(np.where(sampled, h, a) for h, a in zip(held, u, strict=True))
 
     state = tuple(np.array(p[c]) for c in ("x0", "y0", "theta0", "v0", "w0"))
     sigma = p["sigma0"].astype(np.int64)
@@ -157,9 +312,15 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
     phi_decreasing = np.ones(n, bool)
     premise_all = np.ones(n, bool)
     ratio_min = np.full(n, np.inf)
+    effort = np.zeros(n)
     diverged = np.zeros(n, bool)
     enter_k = np.where(phi_v(state[0], state[1], p) <= delta_o2, 0, -1)  # start of the last run in L
     switch_chunks, traj_chunks = [], []
+
+    zero = tuple(np.zeros(n) for _ in STATE)
+    error = measurement_error(key, measurement_index(0), p) if any_noisy else zero  # n_0
+    held = (controller_output(measured(state, error), theta_of(sigma, p["theta1"], p["theta2"]))
+            if any_sampled else None)  # fmt: skip
 
     def record(k, mask):
         x, y, theta, v, w = (s[mask] for s in state)
@@ -172,8 +333,15 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
         record(0, np.ones(n, bool))
     with np.errstate(all="ignore"):  # non-finite states are expected of diverging robots
         for k in range(1, n_steps + 1):
-            new = rk4_step(state, theta_of(sigma, p["theta1"], p["theta2"]), p, decouple, dt)
+            theta_sigma = theta_of(sigma, p["theta1"], p["theta2"])
+
+            def field(z, theta_sigma=theta_sigma, error=error, held=held):
+                return plant(z, applied_input(z, theta_sigma, error, held), p)
+
+            u1 = applied_input(state, theta_sigma, error, held)  # the input at the first RK4 stage
+            new = rk4_step(state, field, dt, k1=plant(state, u1, p))
             running = ~diverged
+            effort = np.where(running, effort + (u1[0] * u1[0] + u1[1] * u1[1]) * dt, effort)
             state = (
                 new
                 if running.all()
@@ -189,8 +357,20 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
             enter_k = np.where(live & inside & (enter_k < 0), k, enter_k)
             enter_k = np.where(live & ~inside, -1, enter_k)
 
-            switch, premise, dist_old = supervise(k, sigma, k_last, x, y, phi, kappa_v, p, supervisor)
-            switch &= live
+            # The measurement instants: every step, or every n_c steps where the control is sampled.
+            instant = ~sampled | (k % np.maximum(n_c, 1) == 0)
+            if any_noisy:
+                fresh = measurement_error(key, measurement_index(k), p)
+                error = tuple(np.where(instant, a, b) for a, b in zip(fresh, error, strict=True))
+            seen = measured(state, error)  # y_k
+            seen_phi = phi_v(seen[0], seen[1], p)
+            seen_kappa_v = m_hat * seen[3] ** 2 / 2
+            switch, _, _ = supervise(k, sigma, k_last, seen[0], seen[1], seen_phi, seen_kappa_v, p,
+                                     supervisor)  # fmt: skip
+            switch &= live & instant & (not polar)
+            # Conditions 1) and 2) as they truly held, with the true m on both sides of 1).
+            dist_old = distance_to_m(x, y, theta_sigma, p["x_d"], p["y_d"])
+            premise = (kappa_v <= kappa_max_true) & (dist_old <= p["delta_m"])
             if switch.any():
                 j = np.flatnonzero(switch)
                 new_sigma = 3 - sigma[j]
@@ -214,6 +394,10 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
                                       "x": x[jk], "y": y[jk], "phi": phi[jk], "kappa_v": kappa_v[jk],
                                       "dist": dist_old[jk], "ratio": ratio[keep],
                                       "premise": premise[jk]})  # fmt: skip
+            if any_sampled:  # zero-order hold: a new input at the samples, after the supervisor
+                sample = sampled & instant & live
+                u = controller_output(seen, theta_of(sigma, p["theta1"], p["theta2"]))
+                held = tuple(np.where(sample, a, h) for a, h in zip(u, held, strict=True))
             if record_every is not None and k % record_every == 0:
                 record(k, live)
 
@@ -227,6 +411,7 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
             "c_m": c_m, "kappa_max": p["kappa_max"],
             "phi_decreasing": phi_decreasing, "premise_all": premise_all,
             "ratio_min": np.where(n_outside > 0, ratio_min, np.nan),
+            "effort": effort,
             "status": np.array(["diverged" if dv else "ok" for dv in diverged], dtype=object),
         }  # fmt: skip
     switches = _concat(switch_chunks, _SWITCH_DTYPES)
