@@ -467,14 +467,7 @@ def test_polar_baseline_reaches_the_goal_pose(simulator):
     assert (s["t_enter"] > 0).all()  # measured as for the switching law: all end inside L
 
 
-CORE_DROPS_THE_LAST_STEP = pytest.mark.xfail(
-    strict=True,
-    reason="the core's effort of a diverged robot omits the step that diverged (rust/core/src/run.rs "
-    "updates books.effort only while the robot is not done); docs/semantics.md sums over every step",
-)
-
-
-@pytest.mark.parametrize("simulator", [pytest.param("core", marks=CORE_DROPS_THE_LAST_STEP), "reference"])
+@pytest.mark.parametrize("simulator", ["core", "reference"])
 def test_the_effort_of_a_diverged_robot_counts_its_last_step(simulator):
     # w0 = 1e100: m d w^2 overflows within the first step, taken from a finite state with both wheel
     # torques at -tau_max, so u = (-2 tau_max / r, 0) and the effort is (2 tau_max / r)^2 dt.

@@ -22,7 +22,15 @@ impl<T: Real> Wheels<T> {
     pub fn saturate(&self, u: Vector2<T>) -> Vector2<T> {
         let half_r = self.r * 0.5;
         let turn = u[1] / self.c;
-        let clip = |tau: T| tau.max(-self.tau_max).min(self.tau_max);
+        // By comparisons, so that a NaN torque stays NaN (min/max would turn it into a limit).
+        let clip = |tau: T| {
+            let low = -self.tau_max;
+            T::select(
+                tau.le(low),
+                low,
+                T::select(self.tau_max.le(tau), self.tau_max, tau),
+            )
+        };
         let tau_r = clip(half_r * (u[0] + turn));
         let tau_l = clip(half_r * (u[0] - turn));
         let limited = Vector2::new((tau_r + tau_l) / self.r, self.c * (tau_r - tau_l) / self.r);

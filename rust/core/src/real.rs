@@ -211,7 +211,8 @@ fn floor_small(x: f64) -> f64 {
 }
 
 /// (sin x, cos x), branch-free: Cody-Waite reduction by pi/4 in three parts and the minimax
-/// polynomials of Cephes on [-pi/4, pi/4]. About 1 ulp for |x| < 1e6; NaN in, NaN out.
+/// polynomials of Cephes on [-pi/4, pi/4]. About 1 ulp for |x| < 1e6; NaN in, NaN out, and NaN
+/// for |x| >= 2^50, where the reduction has no digits left (a heading that large has diverged).
 #[allow(clippy::excessive_precision)] // the constants as Cephes publishes them
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
@@ -254,7 +255,15 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         1.0
     };
     let x_sign = if x < 0.0 { -1.0 } else { 1.0 };
-    (sin_ax * sin_sign * x_sign, cos_ax * cos_sign)
+    let valid = if ax < 1.125_899_906_842_624e15 {
+        1.0
+    } else {
+        f64::NAN
+    }; // 2^50
+    (
+        sin_ax * sin_sign * x_sign * valid,
+        cos_ax * cos_sign * valid,
+    )
 }
 
 #[cfg(test)]
@@ -271,6 +280,7 @@ mod tests {
         }
         assert!(worst < 4.0 * f64::EPSILON, "worst error {worst:e}");
         assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
+        assert!(sin_cos(2f64.powi(50)).0.is_nan() && sin_cos(-1e16).1.is_nan());
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
     }
 

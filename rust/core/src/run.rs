@@ -313,6 +313,13 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
         s = rk4_step_from(&drive, &s, k1, dt);
 
+        // The effort of every running robot, the step that ends a run included.
+        for i in 0..n {
+            if !done[i] {
+                books[i].effort = effort.0[i];
+            }
+        }
+
         // Measurement instants: every step, or every n_c steps where the control is sampled.
         let instant: [bool; L] = if options.sampled {
             std::array::from_fn(|i| n_c[i] == 0 || k % n_c[i] == 0)
@@ -447,11 +454,6 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 books[i]
                     .trajectory
                     .push(record(i, k, lane_state(&s, i), sigma[i]));
-            }
-        }
-        for i in 0..n {
-            if !done[i] {
-                books[i].effort = effort.0[i];
             }
         }
     }
