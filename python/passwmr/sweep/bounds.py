@@ -4,18 +4,23 @@
 (docs/semantics.md). This adds, per robot:
 
 - cm_bound: the bound (15) alpha [sin(psi_o - dpsi) - sin(dpsi)] for the robot's geometry (NaN if
-  delta_m > alpha delta_o), whatever c_m was used;
-- level_radius: alpha delta_o, the radius of the level set L = {phi_v <= delta_o^2} (Fig. 3);
+  delta_m > alpha delta_o), whatever c_m was used; NaN in a sphere world, where (15), derived for
+  the quadratic potential, does not apply;
+- level_radius: alpha delta_o, the radius of the level set L = {phi_v <= delta_o^2} (Fig. 3); in a
+  sphere world, where phi_v is quadratic to second order at the goal only, L's radius to that order;
 - decoupled: the decoupling term of (6) was on, or d = 0 so that there is nothing to decouple;
 - hypothesis_ok: Theorem 1 applies to the robot: c_m > 0, c_m delta_o >= factor * delta_m (the
   paper's "c_m delta_o >> delta_m", with `factor` from the spec, default 10), and decoupled (the
   energy argument (10)-(14) needs (8)-(9) decoupled; Sec. III's last paragraph). A c_m the spec
   sets explicitly is taken as given: that (13) holds for it is the user's claim, measured by
-  ratio_min_over_c_m;
+  ratio_min_over_c_m. Always false for the baseline (controller "polar"): the theorem is about (6);
 - the claims: entered (final phi_v <= delta_o^2), at_most_one_inside (n_switch_inside <= 1), and
-  settled (entered, sigma = 1 and |theta - theta1| <= theta_tol at t_end: theta -> theta_d);
+  settled (entered, sigma = 1 and |theta - theta1| <= theta_tol at t_end: theta -> theta_d; for the
+  baseline, which has no sigma and wraps angles, entered and |heading_error| <= theta_tol);
 - ratio_min_over_c_m: the smallest dist(p, M_new)/sqrt(phi_v) at a switch outside L, over c_m;
-  >= 1 means (13) held at every such switch.
+  >= 1 means (13) held at every such switch;
+- the final errors, comparable across controllers: rho = |(x, y) - (x_d, y_d)| and heading_error =
+  theta - theta1 wrapped to (-pi, pi].
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from .._bounds import cm_bound
 
 BOUND_COLUMNS = (
     "cm_bound", "level_radius", "decoupled", "hypothesis_ok", "entered", "at_most_one_inside", "settled",
-    "ratio_min_over_c_m",
+    "ratio_min_over_c_m", "rho", "heading_error",
 )  # fmt: skip
 
 # The claims of Theorem 1 that summarize counts violations of, with the phrase for a violation.
@@ -38,19 +43,37 @@ CLAIMS = {
 }
 
 
-def bound_columns(summary: pd.DataFrame, decouple: np.ndarray, factor: float, theta_tol: float) -> dict:
-    """The BOUND_COLUMNS for a summary of `simulate` (with `decouple` per robot)."""
+def bound_columns(
+    summary: pd.DataFrame,
+    decouple: np.ndarray,
+    factor: float,
+    theta_tol: float,
+    *,
+    polar: bool = False,
+    world: bool = False,
+) -> dict:
+    """The BOUND_COLUMNS for a summary of `simulate` (with `decouple` per robot); `polar`: the
+    robots ran the baseline; `world`: they ran in a sphere world."""
     s = {k: summary[k].to_numpy() for k in summary.columns}
     alpha = np.sqrt(2.0 / s["k_v"])
     c_m = s["c_m"]
+    heading = np.angle(np.exp(1j * (s["theta"] - s["theta1"])))  # wrapped to (-pi, pi]
     with np.errstate(invalid="ignore"):
         decoupled = np.asarray(decouple, dtype=bool) | (s["d"] == 0.0)
-        hypothesis_ok = (c_m > 0) & (c_m * s["delta_o"] >= factor * s["delta_m"]) & decoupled
+        hypothesis_ok = (c_m > 0) & (c_m * s["delta_o"] >= factor * s["delta_m"]) & decoupled & (not polar)
         entered = s["phi"] <= s["delta_o"] ** 2
-        settled = entered & (s["sigma"] == 1) & (np.abs(s["theta"] - s["theta1"]) <= theta_tol)
+        if polar:
+            settled = entered & (np.abs(heading) <= theta_tol)
+        else:
+            settled = entered & (s["sigma"] == 1) & (np.abs(s["theta"] - s["theta1"]) <= theta_tol)
         ratio = s["ratio_min"] / c_m
+    if world:
+        bound = np.full(len(c_m), np.nan)
+    else:
+        bound = cm_bound(s["k_v"], s["theta1"], s["theta2"], s["delta_o"], s["delta_m"])
+        bound = np.asarray(bound, dtype=float)
     return {
-        "cm_bound": np.asarray(cm_bound(s["k_v"], s["theta1"], s["theta2"], s["delta_o"], s["delta_m"])),
+        "cm_bound": bound,
         "level_radius": alpha * s["delta_o"],
         "decoupled": decoupled,
         "hypothesis_ok": hypothesis_ok,
@@ -58,4 +81,6 @@ def bound_columns(summary: pd.DataFrame, decouple: np.ndarray, factor: float, th
         "at_most_one_inside": s["n_switch_inside"] <= 1,
         "settled": settled,
         "ratio_min_over_c_m": ratio,
+        "rho": np.hypot(s["x"] - s["x_d"], s["y"] - s["y_d"]),
+        "heading_error": heading,
     }

@@ -78,12 +78,8 @@ def _label(column: str) -> str:
 
 
 def _arms(data: Dataset):
-    for arm, (supervisor, decouple) in enumerate(data.spec.arms):
-        sub = data.robots["arm"].to_numpy() == arm
-        name = (
-            supervisor if len(data.spec.decouples) == 1 else f"{supervisor}, decouple {str(decouple).lower()}"
-        )
-        yield arm, name, sub
+    for arm in range(len(data.spec.arms)):
+        yield arm, data.spec.arm_name(arm), data.robots["arm"].to_numpy() == arm
 
 
 def heatmap(data: Dataset, x: str, y: str, path: Path) -> None:

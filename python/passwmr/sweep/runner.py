@@ -37,7 +37,9 @@ from .dataset import Store, metadata
 from .progress import Progress
 from .spec import POSITION, Spec, differences
 
-ID_COLUMNS = ("robot", "sample", "draw", "grid_point", "replicate", "arm", "supervisor", "decouple")
+ID_COLUMNS = (
+    "robot", "sample", "draw", "grid_point", "replicate", "arm", "supervisor", "decouple", "controller",
+)  # fmt: skip
 _VALIDATE_CHUNK = 1 << 16
 _CORE_MESSAGE = re.compile(r"^(\w+)\[(\d+)\] = ")
 
@@ -118,28 +120,34 @@ def simulate_chunk(
     """The robots and switches tables of robots start..stop-1 (each arm one call to simulate)."""
     where, cols = sampling.robots(spec, start, stop, design)
     robot_frames, switch_frames = [], []
-    for arm, (supervisor, decouple) in enumerate(spec.arms):
+    for arm, setting in enumerate(spec.arm_settings):
         mask = where.arm == arm
         if not mask.any():
             continue
         result = simulate(
-            sampling.simulate_inputs(cols, mask), dt=spec.dt, t_end=spec.t_end, supervisor=supervisor,
-            decouple=decouple, log_switches=spec.log_switches, threads=threads,
+            sampling.simulate_inputs(cols, mask), **spec.settings(arm), log_switches=spec.log_switches,
+            threads=threads,
         )  # fmt: skip
         summary = result.summary
         n = len(summary)
         head = {
             "robot": where.robot[mask], "sample": where.sample[mask], "draw": where.draw[mask],
             "grid_point": where.grid_point[mask], "replicate": where.replicate[mask], "arm": where.arm[mask],
-            "supervisor": np.full(n, supervisor, dtype=object), "decouple": np.full(n, decouple),
+            "supervisor": np.full(n, setting.supervisor, dtype=object),
+            "decouple": np.full(n, setting.decouple),
+            "controller": np.full(n, setting.controller, dtype=object),
         }  # fmt: skip
         polar = {k: cols[k][mask] for k in POSITION if k in cols}
-        bounds = bound_columns(summary, head["decouple"], spec.factor, spec.theta_tol)
+        bounds = bound_columns(
+            summary, head["decouple"], spec.factor, spec.theta_tol,
+            polar=setting.controller == "polar", world=spec.world is not None,
+        )  # fmt: skip
         frame = pd.concat(
             [pd.DataFrame(head), pd.DataFrame(polar, index=summary.index), summary, pd.DataFrame(bounds)],
             axis=1,
         )
         frame["supervisor"] = frame["supervisor"].astype("str")
+        frame["controller"] = frame["controller"].astype("str")
         robot_frames.append(frame)
         switches = result.switches.copy()
         switches["robot"] = where.robot[mask][switches["robot"].to_numpy()]
@@ -156,23 +164,25 @@ def validate(spec: Spec, *, threads: int | None = None) -> None:
     design = sampling.Design(spec)
     for start in range(0, spec.n_robots, _VALIDATE_CHUNK):
         where, cols = sampling.robots(spec, start, min(start + _VALIDATE_CHUNK, spec.n_robots), design)
-        for arm, (supervisor, decouple) in enumerate(spec.arms):
+        for arm, setting in enumerate(spec.arm_settings):
             mask = where.arm == arm
             if not mask.any():
                 continue
             try:
                 simulate(
-                    sampling.simulate_inputs(cols, mask), dt=spec.dt, t_end=spec.dt, supervisor=supervisor,
-                    decouple=decouple, log_switches=0, threads=threads,
+                    sampling.simulate_inputs(cols, mask), **{**spec.settings(arm), "t_end": spec.dt},
+                    log_switches=0, threads=threads,
                 )  # fmt: skip
             except InvalidInputError as exc:
-                raise _named(spec, exc, where, mask, supervisor) from None
+                raise _named(spec, exc, where, mask, setting.supervisor) from None
 
 
 def _named(
     spec: Spec, exc: InvalidInputError, where: sampling.Ids, mask, supervisor: str
 ) -> InvalidInputError:
     message = str(exc)
+    if message.startswith("world."):  # a setting of the [world] table, named by the core
+        return InvalidInputError(message)
     match = _CORE_MESSAGE.match(message)
     if not match:
         return InvalidInputError(f"spec: {message}")
@@ -180,6 +190,11 @@ def _named(
     robot = int(where.robot[mask][index])
     sample, replicate = int(where.sample[mask][index]), int(where.replicate[mask][index])
     at = f"robot {robot} (sample {sample}, replicate {replicate})"
+    if column == "c_m" and column not in spec.params and spec.world is not None:
+        return InvalidInputError(
+            f'sweep.supervisor = "{supervisor}": {at}: {message}; set params.c_m (the bound (15) does'
+            ' not apply in a [world]) or use supervisor "dwell"'
+        )
     if column == "c_m" and column not in spec.params:
         return InvalidInputError(
             f'sweep.supervisor = "{supervisor}": {at}: {message}; keep cm_bound > 0 over the swept '

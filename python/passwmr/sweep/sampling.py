@@ -16,7 +16,13 @@ thread count, so a sweep can be cut into chunks anywhere and resumed:
 - Grid axes form a product with the draws, the last axis varying fastest.
 - [initial] entries are drawn per (draw, replicate) from the counter-based generator, so every
   grid point and arm of one draw starts from the same initial conditions (common random numbers:
-  the comparisons across a grid axis, a supervisor or decoupling are paired).
+  the comparisons across a grid axis, a supervisor, decoupling or the controller are paired).
+- Sensor noise: unless [params] sets noise_seed, every robot gets noise_seed = its robot number,
+  so the noise streams of any two robots of a sweep are independent (docs/semantics.md: the core
+  hashes the seed with SplitMix64) and a robot's noise is the same in any chunk or rerun. The arms
+  of one draw therefore see different noise, which pairing could not keep anyway: the controller
+  measures at states that differ once the arms part. A noise_seed set in [params] is used as given
+  (e.g. noise_seed = 7: one stream shared by every robot).
 """
 
 from __future__ import annotations
@@ -124,6 +130,8 @@ def columns(spec: Spec, where: Ids, design: Design) -> dict[str, np.ndarray]:
             axis += 1
         else:
             out[key] = np.full(n, entry.value)
+    if "noise_seed" not in spec.params:
+        out["noise_seed"] = where.robot.astype(np.float64)  # exact: robot ids stay far below 2^53
 
     drawn = [k for k, e in spec.initial.items() if isinstance(e, Distribution)]
     if drawn:

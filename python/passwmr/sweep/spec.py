@@ -2,8 +2,20 @@
 
 Everything that can be checked without simulating is checked here, before anything runs, and
 every message names the spec key. Values the Rust core must accept (gains > 0, sigma0 in {1, 2},
-a positive bound (15) under the theorem supervisor, ...) are checked by running the design through
-the core for one step (`runner.validate`), so the core stays the one place those rules live.
+a positive bound (15) under the theorem supervisor, an obstacle inside the world, ...) are checked
+by running the design through the core for one step (`runner.validate`), so the core stays the one
+place those rules live.
+
+Arms: every robot of a parameter set and replicate is run once per arm, an `Arm(supervisor,
+decouple, controller)`. The switching law runs every (supervisor, decouple) pair of the lists
+`sweep.supervisor` and `sweep.decouple`; the baseline (`controller = "polar"`) runs no supervisor
+and always cancels the Coriolis terms with its estimates, so it adds one arm, whatever those lists
+hold, recorded as supervisor "none", decouple true. `controller = ["switching", "polar"]` thus gives
+len(supervisor) * len(decouple) + 1 arms, in the order listed.
+
+`[world]` (obstacles = [[x, y, r], ...], radius, center, kappa) runs every arm in that sphere world
+(passwmr.SphereWorld; docs/semantics.md, "Obstacles"); it is part of the canonical spec, so a
+directory holding the sweep in another world is refused.
 """
 
 from __future__ import annotations
@@ -11,6 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import NamedTuple
 
 try:
     import tomllib
@@ -18,20 +31,32 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from .._robots import COLUMNS, REQUIRED
+from .._world import SphereWorld
 from ..errors import InvalidInputError
-from .distributions import Distribution, Entry, Fixed, Grid, parse_entry
+from .distributions import Distribution, Entry, Fixed, Grid, number, parse_entry
 
 METHODS = ("random", "sobol", "lhs", "grid")
 SUPERVISORS = ("theorem", "dwell")
+CONTROLLERS = ("switching", "polar")
+NO_SUPERVISOR = "none"  # the supervisor column of a baseline arm
 POSITION = ("radius", "bearing")  # polar initial position about (x_d, y_d)
 INITIAL = ("x0", "y0", "theta0", "v0", "w0", "sigma0", *POSITION)
 PARAMS = (*COLUMNS, *POSITION)
-TABLES = ("sweep", "params", "initial", "bounds", "plot", "run")
+TABLES = ("sweep", "params", "initial", "bounds", "plot", "world", "run")
 SWEEP_KEYS = (
     "name", "description", "samples", "replicates", "method", "seed", "supervisor", "decouple",
-    "dt", "t_end", "log_switches",
+    "controller", "dt", "t_end", "log_switches",
 )  # fmt: skip
 BOUNDS_KEYS = ("factor", "theta_tol")
+WORLD_KEYS = ("obstacles", "radius", "center", "kappa")
+
+
+class Arm(NamedTuple):
+    """What one arm runs: the supervisor ("none" for the baseline), decoupling, and the controller."""
+
+    supervisor: str
+    decouple: bool
+    controller: str
 
 
 @dataclass(frozen=True)
@@ -54,6 +79,8 @@ class Spec:
     factor: float = 10.0  # reads c_m delta_o >> delta_m as c_m delta_o >= factor * delta_m
     theta_tol: float = 0.01  # |theta - theta1| at t_end below which the orientation has settled
     heatmap: tuple[str, str] | None = None
+    controllers: tuple[str, ...] = ("switching",)
+    world: SphereWorld | None = None
 
     @property
     def sampled(self) -> list[tuple[str, Distribution]]:
@@ -65,9 +92,43 @@ class Spec:
         return [(k, e) for k, e in self.params.items() if isinstance(e, Grid)]
 
     @property
+    def arm_settings(self) -> list[Arm]:
+        """The arms run on the same robots, in the order listed (module docstring)."""
+        out = []
+        for controller in self.controllers:
+            if controller == "polar":
+                out.append(Arm(NO_SUPERVISOR, True, controller))
+            else:
+                out.extend(Arm(s, d, controller) for s in self.supervisors for d in self.decouples)
+        return out
+
+    @property
     def arms(self) -> list[tuple[str, bool]]:
-        """(supervisor, decouple) pairs run on the same robots, in the order listed."""
-        return [(s, d) for s in self.supervisors for d in self.decouples]
+        """(supervisor, decouple) of each arm (`arm_settings` adds the controller)."""
+        return [(a.supervisor, a.decouple) for a in self.arm_settings]
+
+    def arm_name(self, arm: int) -> str:
+        """A short label of one arm that tells it from the others of this sweep."""
+        a = self.arm_settings[arm]
+        if a.controller == "polar":
+            return "polar baseline"
+        name = a.supervisor
+        if len(self.decouples) > 1:
+            name += f", decouple {str(a.decouple).lower()}"
+        return f"switching, {name}" if len(self.controllers) > 1 else name
+
+    def settings(self, arm: int) -> dict:
+        """The keyword arguments of `passwmr.simulate` for the robots of one arm."""
+        a = self.arm_settings[arm]
+        return {
+            "dt": self.dt,
+            "t_end": self.t_end,
+            # the baseline runs no supervisor; the core ignores the one passed
+            "supervisor": "dwell" if a.controller == "polar" else a.supervisor,
+            "decouple": a.decouple,
+            "controller": a.controller,
+            "world": self.world,
+        }
 
     @property
     def n_grid(self) -> int:
@@ -103,14 +164,21 @@ class Spec:
             "name": self.name, "description": self.description, "samples": self.samples,
             "replicates": self.replicates, "method": self.method, "seed": self.seed,
             "supervisor": list(self.supervisors), "decouple": list(self.decouples),
-            "dt": self.dt, "t_end": self.t_end, "log_switches": self.log_switches,
+            "controller": list(self.controllers), "dt": self.dt, "t_end": self.t_end,
+            "log_switches": self.log_switches,
         }  # fmt: skip
         out = {
             "sweep": sweep,
             "params": {k: e.canonical() for k, e in self.params.items()},
             "initial": {k: e.canonical() for k, e in self.initial.items()},
-            "bounds": {"factor": self.factor, "theta_tol": self.theta_tol},
         }
+        if self.world is not None:
+            w = self.world
+            out["world"] = {
+                "obstacles": [list(o) for o in w.obstacles], "radius": w.radius, "center": list(w.center),
+                "kappa": w.kappa,
+            }  # fmt: skip
+        out["bounds"] = {"factor": self.factor, "theta_tol": self.theta_tol}
         if self.heatmap is not None:
             out["plot"] = {"heatmap": list(self.heatmap)}
         return out
@@ -176,6 +244,10 @@ def parse(text: str, *, default_name: str = "sweep") -> Spec:
             _choice("sweep.supervisor", s, SUPERVISORS) for s in _listed(sweep, "supervisor", "theorem")
         ),
         decouples=tuple(_boolean("sweep.decouple", d) for d in _listed(sweep, "decouple", True)),
+        controllers=tuple(
+            _choice("sweep.controller", c, CONTROLLERS) for c in _listed(sweep, "controller", "switching")
+        ),
+        world=_world(data["world"]) if "world" in data else None,
         dt=dt,
         t_end=t_end,
         log_switches=_integer("sweep.log_switches", sweep.get("log_switches", 64), 0),
@@ -270,6 +342,36 @@ def _check_method(method: str, samples: int, params: dict) -> None:
         raise InvalidInputError(
             f'sweep.samples = {samples}: method = "grid" has no sampled part; the grid axes set the size'
         )
+
+
+def _world(table: dict) -> SphereWorld:
+    """The [world] table's shape and numbers; the core checks the geometry (runner.validate)."""
+    _refuse_unknown("world", table, WORLD_KEYS)
+    default = SphereWorld()
+    obstacles = table.get("obstacles", [])
+    if not isinstance(obstacles, list):
+        raise InvalidInputError(f"world.obstacles = {obstacles!r}: expected a list of [x, y, r]")
+    parsed = []
+    for i, o in enumerate(obstacles):
+        if not (isinstance(o, list) and len(o) == 3):
+            raise InvalidInputError(f"world.obstacles[{i}] = {o!r}: expected [x, y, r]")
+        parsed.append(tuple(_finite(f"world.obstacles[{i}][{j}]", v) for j, v in enumerate(o)))
+    center = table.get("center", list(default.center))
+    if not (isinstance(center, list) and len(center) == 2):
+        raise InvalidInputError(f"world.center = {center!r}: expected [x, y]")
+    return SphereWorld(
+        obstacles=tuple(parsed),
+        radius=_finite("world.radius", table.get("radius", default.radius)),
+        center=tuple(_finite(f"world.center[{j}]", v) for j, v in enumerate(center)),
+        kappa=_finite("world.kappa", table.get("kappa", default.kappa)),
+    )
+
+
+def _finite(key: str, value) -> float:
+    x = number(key, value)
+    if not math.isfinite(x):
+        raise InvalidInputError(f"{key} = {x}: must be finite")
+    return x
 
 
 def _heatmap(plot: dict, spec: Spec) -> tuple[str, str] | None:
