@@ -61,9 +61,41 @@ def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
     return (alpha * (np.sin(psi_o - dpsi) - np.sin(dpsi)))[()]
 
 
+def beta(x, y, world):
+    """The sphere world's obstacle function (R^2 - |q - c|^2) prod_i (|q - o_i|^2 - r_i^2) and its
+    gradient: positive exactly in the free space."""
+    (cx, cy), radius = world["center"], world["radius"]
+    b = radius**2 - ((x - cx) ** 2 + (y - cy) ** 2)
+    bx, by = -2 * (x - cx), -2 * (y - cy)
+    for ox, oy, r in world["obstacles"]:
+        b_i = (x - ox) ** 2 + (y - oy) ** 2 - r * r
+        bx, by = bx * b_i + 2 * (x - ox) * b, by * b_i + 2 * (y - oy) * b  # product rule
+        b = b * b_i
+    return b, bx, by
+
+
 def phi_v(x, y, p):
-    """Navigation potential phi_v = k_v/2*((x - x_d)^2 + (y - y_d)^2) (Sec. III)."""
-    return p["k_v"] / 2 * ((x - p["x_d"]) ** 2 + (y - p["y_d"]) ** 2)
+    """Navigation potential: k_v/2*((x - x_d)^2 + (y - y_d)^2) (Sec. III), or with a world the
+    Rimon-Koditschek function s gamma / (gamma^kappa + beta)^(1/kappa) of ref. [14]."""
+    gamma = (x - p["x_d"]) ** 2 + (y - p["y_d"]) ** 2
+    world = p.get("world")
+    if world is None:
+        return p["k_v"] / 2 * gamma
+    kappa = world["kappa"]
+    return p["scale"] * gamma / (gamma**kappa + beta(x, y, world)[0]) ** (1 / kappa)
+
+
+def grad_phi_v(x, y, p):
+    """(d phi_v/dx, d phi_v/dy)."""
+    ex, ey = x - p["x_d"], y - p["y_d"]
+    world = p.get("world")
+    if world is None:
+        return p["k_v"] * ex, p["k_v"] * ey
+    kappa = world["kappa"]
+    gamma = ex**2 + ey**2
+    b, bx, by = beta(x, y, world)
+    factor = p["scale"] * (gamma**kappa + b) ** (-1 - 1 / kappa)
+    return factor * (b * 2 * ex - gamma / kappa * bx), factor * (b * 2 * ey - gamma / kappa * by)
 
 
 def estimate(p, name):
@@ -83,8 +115,7 @@ def control_law(state, theta_sigma, p, decouple):
     """
     x, y, theta, v, w = state
     m_hat, d_hat = estimate(p, "m"), estimate(p, "d")
-    gx = p["k_v"] * (x - p["x_d"])  # d phi_v / dx
-    gy = p["k_v"] * (y - p["y_d"])  # d phi_v / dy
+    gx, gy = grad_phi_v(x, y, p)
     on = 1.0 if decouple else 0.0
     u_v = -m_hat * d_hat * w * w * on - (p["b"] * v + gx * np.cos(theta) + gy * np.sin(theta))
     u_w = m_hat * d_hat * w * v * on - (p["b_w"] * w + p["k_w"] * (theta - theta_sigma))
@@ -205,9 +236,22 @@ def theta_of(sigma, theta1, theta2):
     return np.where(sigma == 1, theta1, theta2)
 
 
-def distance_to_m(x, y, theta_s, x_d, y_d):
-    """Distance of (x, y) to the line M_sigma = {(x - x_d) cos theta_s + (y - y_d) sin theta_s = 0}."""
-    return np.abs((x - x_d) * np.cos(theta_s) + (y - y_d) * np.sin(theta_s))
+def distance_to_m(x, y, theta_s, p):
+    """Distance of (x, y) to M_sigma = {grad phi_v . (cos theta_s, sin theta_s) = 0}: the line
+    {(x - x_d) cos theta_s + (y - y_d) sin theta_s = 0} for the quadratic potential; with a world,
+    to first order |g| / |grad g|, g = grad phi_v . n, grad g by central differences."""
+    c, s = np.cos(theta_s), np.sin(theta_s)
+    if p.get("world") is None:
+        return np.abs((x - p["x_d"]) * c + (y - p["y_d"]) * s)
+
+    def g(x, y):
+        gx, gy = grad_phi_v(x, y, p)
+        return gx * c + gy * s
+
+    h = 1e-6 * (1 + np.abs(x) + np.abs(y))
+    dgx = (g(x + h, y) - g(x - h, y)) / (2 * h)
+    dgy = (g(x, y + h) - g(x, y - h)) / (2 * h)
+    return np.abs(g(x, y)) / np.sqrt(dgx**2 + dgy**2)
 
 
 def supervise(k, sigma, k_last, x, y, phi, kappa_v, p, rule):
@@ -216,7 +260,7 @@ def supervise(k, sigma, k_last, x, y, phi, kappa_v, p, rule):
 
     Returns (switch, premise, dist_old) as arrays over robots; premise = conditions 1) and 2).
     """
-    dist_old = distance_to_m(x, y, theta_of(sigma, p["theta1"], p["theta2"]), p["x_d"], p["y_d"])
+    dist_old = distance_to_m(x, y, theta_of(sigma, p["theta1"], p["theta2"]), p)
     c1 = kappa_v <= p["kappa_max"]  # 1) kappa_v <= 2 b^2 c_m^2 delta_o^2 / m (NaN: false)
     c2 = dist_old <= p["delta_m"]  # 2) inside the strip of M_sigma(t^-)
     c3 = (phi > p["delta_o"] ** 2) | (sigma != 1)  # 3) a) outside L, or b) inside and sigma != 1
@@ -226,15 +270,18 @@ def supervise(k, sigma, k_last, x, y, phi, kappa_v, p, rule):
 
 
 def simulate(robots, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
-             log_switches=64, record_every=None, threads=None, controller="switching"):  # fmt: skip
+             log_switches=64, record_every=None, threads=None, controller="switching",
+             world=None):  # fmt: skip
     """Reference twin of `passwmr.simulate` (threads is accepted and ignored)."""
     columns = to_columns(robots)
     from . import _core
 
+    world = None if world is None else world.as_dict()
     _core.validate(columns, dt, t_end, supervisor, log_switches, record_every, threads,
-                   controller=controller)  # fmt: skip
+                   controller=controller, world=world)  # fmt: skip
     return _run(columns, dt=dt, t_end=t_end, supervisor=supervisor, decouple=decouple,
-                log_switches=log_switches, record_every=record_every, controller=controller)  # fmt: skip
+                log_switches=log_switches, record_every=record_every, controller=controller,
+                world=world)  # fmt: skip
 
 
 def _concat(chunks, dtypes, order_by="robot"):
@@ -258,14 +305,20 @@ def _kappa_max(p, c_m, m):
 
 
 def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
-         log_switches=64, record_every=None, controller="switching"):  # fmt: skip
+         log_switches=64, record_every=None, controller="switching", world=None):  # fmt: skip
     """The batch run on validated columns (from `to_columns`); no validation here."""
     p = dict(columns)
     n = p["x0"].shape[0]
+    p["world"] = world
+    if world is not None:  # phi_v = k_v/2 |q - q_d|^2 + o(|q - q_d|^2) at the goal
+        p["scale"] = p["k_v"] / 2 * beta(p["x_d"], p["y_d"], world)[0] ** (1 / world["kappa"])
     n_steps = math.floor(t_end / dt + 0.5)
     p["n_d"] = np.floor(p["tau_d"] / dt + 0.5).astype(np.int64)
-    c_m = np.where(np.isnan(p["c_m"]), cm_bound(p["k_v"], p["theta1"], p["theta2"],
-                                                 p["delta_o"], p["delta_m"]), p["c_m"])  # fmt: skip
+    # The bound (15) holds for the quadratic potential only.
+    bound = np.nan
+    if world is None:
+        bound = cm_bound(p["k_v"], p["theta1"], p["theta2"], p["delta_o"], p["delta_m"])
+    c_m = np.where(np.isnan(p["c_m"]), bound, p["c_m"])
     c_m = np.where(c_m > 0, c_m, np.nan)  # bound not > 0 (or NaN): "dwell" runs with c_m = NaN
     m_hat = estimate(p, "m")
     kappa_max_true = _kappa_max(p, c_m, p["m"])  # condition 1) as Theorem 1 states it (premise)
@@ -313,7 +366,8 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
     premise_all = np.ones(n, bool)
     ratio_min = np.full(n, np.inf)
     effort = np.zeros(n)
-    diverged = np.zeros(n, bool)
+    diverged = np.zeros(n, bool)  # stopped: non-finite, or left the free space
+    collided = np.zeros(n, bool)
     enter_k = np.where(phi_v(state[0], state[1], p) <= delta_o2, 0, -1)  # start of the last run in L
     switch_chunks, traj_chunks = [], []
 
@@ -348,6 +402,10 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
                 else tuple(np.where(running, a, b) for a, b in zip(new, state, strict=True))
             )
             finite = np.logical_and.reduce([np.isfinite(s) for s in state])
+            if world is not None:
+                hit = running & finite & ~(beta(state[0], state[1], world)[0] > 0)
+                collided |= hit
+                finite &= ~hit
             diverged |= running & ~finite
             live = running & finite
             x, y, theta, v, w = state
@@ -369,13 +427,13 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
                                      supervisor)  # fmt: skip
             switch &= live & instant & (not polar)
             # Conditions 1) and 2) as they truly held, with the true m on both sides of 1).
-            dist_old = distance_to_m(x, y, theta_sigma, p["x_d"], p["y_d"])
+            dist_old = distance_to_m(x, y, theta_sigma, p)
             premise = (kappa_v <= kappa_max_true) & (dist_old <= p["delta_m"])
             if switch.any():
                 j = np.flatnonzero(switch)
                 new_sigma = 3 - sigma[j]
-                theta_new = theta_of(new_sigma, p["theta1"][j], p["theta2"][j])
-                dist_new = distance_to_m(x[j], y[j], theta_new, p["x_d"][j], p["y_d"][j])
+                theta_other = theta_of(3 - sigma, p["theta1"], p["theta2"])
+                dist_new = distance_to_m(x, y, theta_other, p)[j]
                 ratio = dist_new / np.sqrt(phi[j])
                 out = phi[j] > delta_o2[j]
                 phi_decreasing[j] &= ~out | (phi[j] < last_phi_out[j])
@@ -412,7 +470,7 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
             "phi_decreasing": phi_decreasing, "premise_all": premise_all,
             "ratio_min": np.where(n_outside > 0, ratio_min, np.nan),
             "effort": effort,
-            "status": np.array(["diverged" if dv else "ok" for dv in diverged], dtype=object),
+            "status": np.where(collided, "collided", np.where(diverged, "diverged", "ok")).astype(object),
         }  # fmt: skip
     switches = _concat(switch_chunks, _SWITCH_DTYPES)
     trajectory = None if record_every is None else _concat(traj_chunks, _TRAJ_DTYPES)
