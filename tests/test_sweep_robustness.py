@@ -12,8 +12,8 @@ import pytest
 
 import passwmr
 from passwmr import InvalidInputError, SphereWorld
-from passwmr.sweep import load, parse, runner
-from passwmr.sweep.spec import Arm, differences
+from passwmr.sweep import load, parse, runner, sampling
+from passwmr.sweep.spec import Arm, Derived, differences
 
 HEAD = """
 [sweep]
@@ -87,6 +87,35 @@ def test_the_world_table_parses_round_trips_and_is_part_of_the_spec():
     assert differences(parse(spec_text()).canonical(), spec.canonical())[0] == (
         "world.center = (absent) there, [0.1, 0.0] here"
     )
+
+
+def test_a_column_may_be_an_expression_of_others():
+    spec = parse(spec_text(params='noise_x = { grid = [0.0, 0.01] }\nnoise_y = "noise_x"\nd = 0.2\n'
+                                  'd_hat = "(d + noise_x * radius) / 2"'))  # fmt: skip
+    assert spec.params["noise_y"] == Derived("noise_x", ("noise_x",))
+    assert [k for k, _ in spec.grid_axes] == ["noise_x"] and "noise_y" not in spec.varied
+    assert parse(spec.to_toml()) == spec
+    _, cols = sampling.robots(spec, 0, spec.n_robots)
+    np.testing.assert_array_equal(cols["noise_y"], cols["noise_x"])
+    np.testing.assert_allclose(cols["d_hat"], (0.2 + cols["noise_x"] * cols["radius"]) / 2, rtol=1e-15)
+    assert set(cols["noise_x"]) == {0.0, 0.01}
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ('d_hat = "d * zeta"', "params.d_hat = \"d * zeta\": 'zeta' is not a column"),
+        ('d_hat = "sqrt(d)"', "params.d_hat = \"sqrt(d)\": 'sqrt(d)' is not allowed; an expression"),
+        ('d_hat = "d ** 2"', "params.d_hat = \"d ** 2\": 'd ** 2' is not allowed"),
+        ('d_hat = "2 * d"', 'params.d_hat = "2 * d": d is not given in [params] or [initial]'),
+        ('d = "b"\nd_hat = "d"', 'params.d_hat = "d": d is itself an expression; name drawn or fixed'),
+    ],
+)  # fmt: skip
+def test_a_bad_expression_of_columns_is_refused_naming_its_key(params, message):
+    with pytest.raises(InvalidInputError, match="^" + re.escape(message)):
+        parse(spec_text(params=params))
+    with pytest.raises(InvalidInputError, match=r'^initial\.theta0 = "b": an expression of columns belongs'):
+        parse(spec_text().replace('theta0 = { dist = "uniform", low = -1, high = 1 }', 'theta0 = "b"'))
 
 
 BAD = [

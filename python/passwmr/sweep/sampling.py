@@ -23,6 +23,8 @@ thread count, so a sweep can be cut into chunks anywhere and resumed:
   of one draw therefore see different noise, which pairing could not keep anyway: the controller
   measures at states that differ once the arms part. A noise_seed set in [params] is used as given
   (e.g. noise_seed = 7: one stream shared by every robot).
+- Derived [params] columns (expressions of other columns) are computed last, from the robot's
+  drawn values.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from scipy.stats import qmc
 
 from .._robots import DEFAULTS
 from .distributions import Distribution, Fixed, Grid
-from .spec import POSITION, Spec
+from .spec import POSITION, Derived, Spec
 
 _PARAMS_STREAM, _INITIAL_STREAM, _SOBOL_STREAM, _LHS_STREAM = 1, 2, 3, 4
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
@@ -128,7 +130,7 @@ def columns(spec: Spec, where: Ids, design: Design) -> dict[str, np.ndarray]:
         elif isinstance(entry, Grid):
             out[key] = np.asarray(entry.values, dtype=np.float64)[grid_index[axis]]
             axis += 1
-        else:
+        elif isinstance(entry, Fixed):
             out[key] = np.full(n, entry.value)
     if "noise_seed" not in spec.params:
         out["noise_seed"] = where.robot.astype(np.float64)  # exact: robot ids stay far below 2^53
@@ -150,6 +152,9 @@ def columns(spec: Spec, where: Ids, design: Design) -> dict[str, np.ndarray]:
         y_d = out.get("y_d", np.full(n, DEFAULTS["y_d"]))
         out["x0"] = x_d + out["radius"] * np.cos(out["bearing"])
         out["y0"] = y_d + out["radius"] * np.sin(out["bearing"])
+    for key, entry in spec.params.items():
+        if isinstance(entry, Derived):
+            out[key] = np.broadcast_to(entry.evaluate(out), (n,)).copy()
     return out
 
 

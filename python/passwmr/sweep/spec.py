@@ -13,6 +13,11 @@ and always cancels the Coriolis terms with its estimates, so it adds one arm, wh
 hold, recorded as supervisor "none", decouple true. `controller = ["switching", "polar"]` thus gives
 len(supervisor) * len(decouple) + 1 arms, in the order listed.
 
+A [params] value may be an expression of other columns, `noise_y = "noise_x"` or
+`d_hat = "0.5 * d"` (numbers, pi, + - * / and parentheses): a `Derived` column, computed per robot
+from the columns it names once they are drawn, so two columns can move together along one axis.
+It may name [params] and [initial] columns that are not themselves derived.
+
 `[world]` (obstacles = [[x, y, r], ...], radius, center, kappa) runs every arm in that sphere world
 (passwmr.SphereWorld; docs/semantics.md, "Obstacles"); it is part of the canonical spec, so a
 directory holding the sweep in another world is refused.
@@ -20,7 +25,9 @@ directory holding the sweep in another world is refused.
 
 from __future__ import annotations
 
+import ast
 import math
+import operator
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
@@ -29,6 +36,8 @@ try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
+
+import numpy as np
 
 from .._robots import COLUMNS, REQUIRED
 from .._world import SphereWorld
@@ -49,6 +58,65 @@ SWEEP_KEYS = (
 )  # fmt: skip
 BOUNDS_KEYS = ("factor", "theta_tol")
 WORLD_KEYS = ("obstacles", "radius", "center", "kappa")
+
+
+@dataclass(frozen=True)
+class Derived:
+    """A [params] column computed from other columns: `expression` over `names`."""
+
+    expression: str
+    names: tuple[str, ...]
+
+    def canonical(self):
+        return self.expression
+
+    def evaluate(self, columns: dict) -> np.ndarray:
+        tree = ast.parse(self.expression, mode="eval").body
+        return np.asarray(_evaluate(tree, {**columns, **_CONSTANTS}), dtype=np.float64)
+
+
+_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
+_UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
+_CONSTANTS = {"pi": math.pi}
+
+
+def _evaluate(node, names: dict):
+    if isinstance(node, ast.Constant):
+        return float(node.value)
+    if isinstance(node, ast.Name):
+        return names[node.id]
+    if isinstance(node, ast.BinOp):
+        return _BINARY[type(node.op)](_evaluate(node.left, names), _evaluate(node.right, names))
+    return _UNARY[type(node.op)](_evaluate(node.operand, names))
+
+
+def _derived(key: str, value) -> Derived | None:
+    """A Derived entry if `value` is an expression naming a column, else None (parse_entry's case)."""
+    if not isinstance(value, str):
+        return None
+    try:
+        tree = ast.parse(value, mode="eval").body
+    except SyntaxError:
+        return None
+    names = tuple(sorted({n.id for n in ast.walk(tree) if isinstance(n, ast.Name)} - set(_CONSTANTS)))
+    if not any(n in PARAMS for n in names):
+        return None
+    for node in ast.walk(tree):
+        ok = (
+            isinstance(node, (ast.Expression, ast.Name, ast.Load, ast.operator, ast.unaryop))
+            or (isinstance(node, ast.Constant) and type(node.value) in (int, float))
+            or (isinstance(node, ast.BinOp) and type(node.op) in _BINARY)
+            or (isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY)
+        )
+        if not ok:
+            raise InvalidInputError(
+                f'{key} = "{value}": {ast.unparse(node)!r} is not allowed; an expression of columns takes'
+                " numbers, pi, + - * / and parentheses"
+            )
+    unknown = [n for n in names if n not in PARAMS]
+    if unknown:
+        raise InvalidInputError(f'{key} = "{value}": {unknown[0]!r} is not a column')
+    return Derived(value, names)
 
 
 class Arm(NamedTuple):
@@ -73,7 +141,7 @@ class Spec:
     dt: float
     t_end: float
     log_switches: int
-    params: dict[str, Entry]
+    params: dict[str, Entry | Derived]
     initial: dict[str, Entry]
     description: str = ""
     factor: float = 10.0  # reads c_m delta_o >> delta_m as c_m delta_o >= factor * delta_m
@@ -299,7 +367,15 @@ def _entries(table: str, data: dict, allowed: tuple[str, ...]) -> dict[str, Entr
                 else f"the columns are {', '.join(allowed)}"
             )
             raise InvalidInputError(f"{table}.{key}: unknown column; {hint}")
-    entries = {key: parse_entry(f"{table}.{key}", data[key]) for key in allowed if key in data}
+    entries: dict[str, Entry | Derived] = {}
+    for key in allowed:
+        if key in data:
+            derived = _derived(f"{table}.{key}", data[key])
+            if derived is not None and table == "initial":
+                raise InvalidInputError(
+                    f"initial.{key} = {_value(data[key])}: an expression of columns belongs in [params]"
+                )
+            entries[key] = derived or parse_entry(f"{table}.{key}", data[key])
     if table == "initial":
         for key, entry in entries.items():
             if isinstance(entry, Grid):
@@ -315,6 +391,18 @@ def _check_columns(params: dict, initial: dict) -> None:
     if both:
         raise InvalidInputError(f"initial.{both[0]}: also given in [params]; give each column once")
     given = set(params) | set(initial)
+    for key, entry in params.items():
+        if isinstance(entry, Derived):
+            for name in entry.names:
+                if name not in given:
+                    raise InvalidInputError(
+                        f'params.{key} = "{entry.expression}": {name} is not given in [params] or [initial]'
+                    )
+                if isinstance(params.get(name), Derived):
+                    raise InvalidInputError(
+                        f'params.{key} = "{entry.expression}": {name} is itself an expression; name drawn'
+                        " or fixed columns only"
+                    )
     polar = [k for k in POSITION if k in given]
     cartesian = [k for k in ("x0", "y0") if k in given]
     if polar and cartesian:
