@@ -13,6 +13,7 @@ import pytest
 import passwmr
 from passwmr import InvalidInputError, SphereWorld
 from passwmr.sweep import load, parse, runner, sampling
+from passwmr.sweep.bounds import bound_columns
 from passwmr.sweep.spec import Arm, Derived, differences
 
 HEAD = """
@@ -215,8 +216,9 @@ def test_a_controller_sweep_runs_each_arm_on_the_same_robots(baseline):
     assert (starts == 1).all().all()
     # final errors: rho and the wrapped heading error; the baseline settles on them
     np.testing.assert_allclose(robots["rho"], np.hypot(robots["x"], robots["y"]))
-    wrapped = np.angle(np.exp(1j * robots["theta"].to_numpy()))
-    np.testing.assert_allclose(robots["heading_error"], wrapped, atol=1e-15)
+    error, theta = robots["heading_error"].to_numpy(), robots["theta"].to_numpy()
+    assert ((-np.pi < error) & (error <= np.pi)).all()
+    np.testing.assert_allclose(np.exp(1j * error), np.exp(1j * theta), atol=1e-12)
     sub = robots[polar]
     np.testing.assert_array_equal(sub["settled"], sub["entered"] & (sub["heading_error"].abs() <= 0.01))
     assert sub["settled"].sum() >= 1 and (robots.loc[polar, "effort"] > 0).all()
@@ -290,3 +292,22 @@ def test_replicates_differ_only_by_their_noise(tmp_path):
     assert robots["noise_seed"].nunique() == 4  # set, but without noise it changes nothing
     assert robots[["x", "y", "theta", "v", "w", "effort"]].drop_duplicates().shape[0] == 1
     assert not math.isnan(robots["x"].iloc[0])
+
+
+def test_a_sweep_whose_robots_diverge_reports_them(tmp_path):
+    # stiff gains under a 20 ms zero-order hold: b t_c / m = 3, k_inner t_c = 4: |v| grows
+    # 2- or 3-fold every period until it is not finite
+    text = spec_text(
+        'supervisor = "dwell"\ncontroller = ["switching", "polar"]', "t_c = 0.02\nk_inner = 200.0"
+    )
+    text = text.replace("b = 2.0", "b = 150.0\nk_v = 2e4\ndelta_o = 10.0").replace("k_w = 4.0", "k_w = 400.0")
+    runner.run(parse(text.replace("t_end = 4.0", "t_end = 12.0")), tmp_path / "out", progress=False)
+    robots = load(tmp_path / "out").robots
+    assert (robots["status"] == "diverged").all() and not robots["settled"].any()
+    assert robots["t_enter"].isna().all() and not robots["entered"].any()
+    # a diverged state may hold inf or NaN in any component, theta included: no warning, NaN out
+    summary = robots.iloc[:3].copy()
+    summary["theta"] = [np.inf, np.nan, 3 * np.pi]
+    columns = bound_columns(summary, np.ones(3, dtype=bool), 10.0, 0.01, polar=True)
+    np.testing.assert_allclose(columns["heading_error"], [np.nan, np.nan, np.pi])
+    assert not columns["settled"].any()

@@ -57,8 +57,8 @@ def bound_columns(
     s = {k: summary[k].to_numpy() for k in summary.columns}
     alpha = np.sqrt(2.0 / s["k_v"])
     c_m = s["c_m"]
-    heading = np.angle(np.exp(1j * (s["theta"] - s["theta1"])))  # wrapped to (-pi, pi]
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"):  # a diverged robot's state may be inf or NaN
+        heading = np.pi - np.remainder(np.pi - (s["theta"] - s["theta1"]), 2 * np.pi)  # in (-pi, pi]
         decoupled = np.asarray(decouple, dtype=bool) | (s["d"] == 0.0)
         hypothesis_ok = (c_m > 0) & (c_m * s["delta_o"] >= factor * s["delta_m"]) & decoupled & (not polar)
         entered = s["phi"] <= s["delta_o"] ** 2
