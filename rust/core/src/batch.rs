@@ -142,7 +142,17 @@ pub fn run_batch_with(
             .collect();
         tasks.map(|t| t.into_iter().flatten().collect())
     };
-    let runs = match threads {
+    in_pool(threads, cancel, work)
+}
+
+/// Run `work` on rayon's global pool (`threads = None`) or on a pool of its own; a `work` that
+/// returns None, or a cancel flag raised meanwhile, means the run was interrupted.
+pub fn in_pool<T: Send>(
+    threads: Option<usize>,
+    cancel: &AtomicBool,
+    work: impl FnOnce() -> Option<T> + Send,
+) -> Result<T, Error> {
+    let out = match threads {
         None => work(),
         Some(0) => {
             return Err(Error::InvalidSetting {
@@ -161,8 +171,8 @@ pub fn run_batch_with(
             })?
             .install(work),
     };
-    match runs {
-        Some(runs) if !cancel.load(Ordering::Relaxed) => Ok(runs),
+    match out {
+        Some(out) if !cancel.load(Ordering::Relaxed) => Ok(out),
         _ => Err(Error::Interrupted),
     }
 }

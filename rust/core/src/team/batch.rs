@@ -1,10 +1,11 @@
 //! Many teams at once: rayon over teams, each run independent, so the results are the same bit
 //! for bit whatever the number of threads.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use rayon::prelude::*;
 
+use crate::batch::in_pool;
 use crate::error::Error;
 use crate::params::Settings;
 use crate::team::params::Team;
@@ -23,27 +24,5 @@ pub fn run_teams(
             .map(|team| run_team(team, settings, cancel))
             .collect()
     };
-    let runs = match threads {
-        None => work(),
-        Some(0) => {
-            return Err(Error::InvalidSetting {
-                name: "threads",
-                value: "0".into(),
-                reason: "must be >= 1 (or None for all cores)".into(),
-            });
-        }
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| Error::InvalidSetting {
-                name: "threads",
-                value: n.to_string(),
-                reason: e.to_string(),
-            })?
-            .install(work),
-    };
-    match runs {
-        Some(runs) if !cancel.load(Ordering::Relaxed) => Ok(runs),
-        _ => Err(Error::Interrupted),
-    }
+    in_pool(threads, cancel, work)
 }
