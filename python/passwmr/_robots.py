@@ -58,12 +58,9 @@ DEFAULTS: dict[str, float] = {
 COLUMNS: tuple[str, ...] = REQUIRED + tuple(DEFAULTS)
 
 
-def to_columns(robots, *, compact: bool = False) -> dict[str, np.ndarray]:
-    """Every column of COLUMNS as a contiguous float64 array of one common length n.
-
-    With `compact`, a default or a scalar stays an array of one value, which the core reads as
-    the value of every robot: a batch of a million robots does not carry 30 constant columns.
-    """
+def read_table(robots, columns: tuple[str, ...], required: tuple[str, ...]) -> tuple[dict, int]:
+    """The given columns of a DataFrame or mapping as float64 arrays (0-d for a scalar), and the
+    common length n; unknown or missing columns, non-numbers and unequal lengths are refused."""
     if hasattr(robots, "to_dict") and hasattr(robots, "columns"):  # a pandas DataFrame
         items = {str(c): robots[c].to_numpy() for c in robots.columns}
     elif isinstance(robots, Mapping):
@@ -72,12 +69,12 @@ def to_columns(robots, *, compact: bool = False) -> dict[str, np.ndarray]:
         raise InvalidInputError(
             f"robots: expected a DataFrame or a mapping of column to values, got {type(robots).__name__}"
         )
-    unknown = sorted(set(items) - set(COLUMNS))
+    unknown = sorted(set(items) - set(columns))
     if unknown:
         raise InvalidInputError(
-            f"robots: unknown column {unknown[0]!r}; the columns are {', '.join(COLUMNS)}"
+            f"robots: unknown column {unknown[0]!r}; the columns are {', '.join(columns)}"
         )
-    missing = [c for c in REQUIRED if c not in items]
+    missing = [c for c in required if c not in items]
     if missing:
         raise InvalidInputError(f"robots: required column {missing[0]!r} is missing")
 
@@ -101,7 +98,16 @@ def to_columns(robots, *, compact: bool = False) -> dict[str, np.ndarray]:
             )
     if n == 0:
         raise InvalidInputError("robots: no robots (every array is empty)")
+    return arrays, n
 
+
+def to_columns(robots, *, compact: bool = False) -> dict[str, np.ndarray]:
+    """Every column of COLUMNS as a contiguous float64 array of one common length n.
+
+    With `compact`, a default or a scalar stays an array of one value, which the core reads as
+    the value of every robot: a batch of a million robots does not carry 30 constant columns.
+    """
+    arrays, n = read_table(robots, COLUMNS, REQUIRED)
     columns = {}
     for name in COLUMNS:
         value = np.asarray(arrays.get(name, DEFAULTS.get(name)), dtype=np.float64)

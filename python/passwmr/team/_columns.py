@@ -10,11 +10,10 @@ core checks that, and every value, and names the column, row, team and robot whe
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 
 import numpy as np
 
-from ..errors import InvalidInputError
+from .._robots import read_table
 
 REQUIRED = ("team", "x0", "y0", "theta0")
 
@@ -62,43 +61,7 @@ def appearance_order(team: np.ndarray) -> np.ndarray:
 
 def to_team_columns(robots) -> dict[str, np.ndarray]:
     """Every column of COLUMNS as a contiguous float64 array of one common length."""
-    if hasattr(robots, "to_dict") and hasattr(robots, "columns"):  # a pandas DataFrame
-        items = {str(c): robots[c].to_numpy() for c in robots.columns}
-    elif isinstance(robots, Mapping):
-        items = {str(k): v for k, v in robots.items()}
-    else:
-        raise InvalidInputError(
-            f"robots: expected a DataFrame or a mapping of column to values, got {type(robots).__name__}"
-        )
-    unknown = sorted(set(items) - set(COLUMNS))
-    if unknown:
-        raise InvalidInputError(
-            f"robots: unknown column {unknown[0]!r}; the team columns are {', '.join(COLUMNS)}"
-        )
-    missing = [c for c in REQUIRED if c not in items]
-    if missing:
-        raise InvalidInputError(f"robots: required column {missing[0]!r} is missing")
-
-    arrays: dict[str, np.ndarray] = {}
-    for name, value in items.items():
-        try:
-            arr = np.asarray(value, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"{name}: not numeric ({exc})") from None
-        if arr.ndim > 1:
-            raise InvalidInputError(f"{name}: expected a scalar or a 1-D array, got shape {arr.shape}")
-        arrays[name] = arr
-
-    lengths = {name: arr.shape[0] for name, arr in arrays.items() if arr.ndim == 1}
-    n = max(lengths.values(), default=1)
-    for name, length in lengths.items():
-        if length != n:
-            longest = max(lengths, key=lengths.get)
-            raise InvalidInputError(
-                f"{name}: has {length} values but {longest} has {n}; arrays must have one length"
-            )
-    if n == 0:
-        raise InvalidInputError("robots: no robots (every array is empty)")
+    arrays, n = read_table(robots, COLUMNS, REQUIRED)
 
     columns = {}
     for name in COLUMNS:
