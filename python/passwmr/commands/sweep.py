@@ -1,21 +1,27 @@
-"""`passwmr sweep SPEC.toml --out DIR`: run a Monte Carlo sweep into a parquet dataset, resumably."""
+"""`passwmr sweep SPEC.toml --out DIR`: run a Monte Carlo sweep into a parquet dataset, resumably.
+
+A spec with a [team] table is a sweep of teams (passwmr.sweep.team): the same command, layout,
+resume and summary, one row per team."""
 
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "sweep",
         help="run a sweep spec (TOML) into a parquet dataset; rerun the same command to resume",
-        description="Run the robots of a sweep spec in chunks into DIR (robots/, switches/, sweep.toml). "
-        "Killed or interrupted, the same command finishes the remaining chunks; the result does not "
-        "depend on --chunk or --threads.",
+        description="Run the robots (or, for a spec with a [team] table, the teams) of a sweep spec in "
+        "chunks into DIR (robots/ or teams/, switches/, sweep.toml). Killed or interrupted, the same "
+        "command finishes the remaining chunks; the result does not depend on --chunk or --threads.",
     )
     p.add_argument("spec", help="the sweep specification (TOML), e.g. sweeps/default.toml")
     p.add_argument("--out", required=True, metavar="DIR", help="the dataset directory")
-    p.add_argument("--chunk", type=int, default=1024, help="robots per chunk (default 1024)")
+    p.add_argument(
+        "--chunk", type=int, default=None, help="robots per chunk (default 1024); teams for a team sweep (64)"
+    )
     p.add_argument(
         "--threads",
         type=int,
@@ -28,7 +34,8 @@ def register(subparsers) -> None:
         default=None,
         help="run the chunks as Dask tasks: local:N (a LocalCluster of N worker processes), a "
         "scheduler address (tcp://host:8786) or a scheduler file (*.json); this process writes DIR, "
-        "the same dataset as without --dask (docs/dask.md; needs pip install 'passwmr[dask]')",
+        "the same dataset as without --dask (docs/dask.md; needs pip install 'passwmr[dask]'); "
+        "not for team sweeps",
     )
     p.add_argument("--no-progress", action="store_true", help="print no progress line")
     p.add_argument("--summary", action="store_true", help="print the summary when done")
@@ -36,22 +43,56 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..sweep import dataset, runner, sampling, spec
+    from ..sweep import dataset
     from ..sweep.summarize import summarize
+
+    if _is_team(args.spec):
+        _run_team(args)
+    else:
+        _run_robots(args)
+    if args.summary:
+        print(summarize(dataset.load(args.out)))
+    return 0
+
+
+def _is_team(path: str) -> bool:
+    from ..sweep.team import is_team_spec
+
+    try:
+        return is_team_spec(Path(path).read_text())
+    except OSError:
+        return False  # the single-robot parser names the unreadable file
+
+
+def _run_robots(args) -> None:
+    from ..sweep import runner, sampling, spec
 
     parsed = spec.parse_file(args.spec)
     print(f"{parsed.name}: {sampling.describe(parsed)} -> {args.out}", file=sys.stderr)
     for note in parsed.notes():
         print(f"note: {note}", file=sys.stderr)
+    chunk = 1024 if args.chunk is None else args.chunk
     if args.dask is None:
-        runner.run(parsed, args.out, chunk=args.chunk, threads=args.threads, progress=not args.no_progress)
+        runner.run(parsed, args.out, chunk=chunk, threads=args.threads, progress=not args.no_progress)
     else:
         from ..sweep import distributed
 
         threads = 1 if args.threads is None else args.threads
         distributed.run(
-            parsed, args.out, args.dask, chunk=args.chunk, threads=threads, progress=not args.no_progress
+            parsed, args.out, args.dask, chunk=chunk, threads=threads, progress=not args.no_progress
         )
-    if args.summary:
-        print(summarize(dataset.load(args.out)))
-    return 0
+
+
+def _run_team(args) -> None:
+    from ..errors import InvalidInputError
+    from ..sweep import team
+
+    parsed = team.parse_file(args.spec)
+    if args.dask is not None:
+        raise InvalidInputError(f"--dask {args.dask}: team sweeps run on this machine only; drop --dask")
+    robots = int(team.sizes(parsed).sum())
+    print(f"{parsed.name}: {team.describe(parsed, robots)} -> {args.out}", file=sys.stderr)
+    for note in parsed.notes():
+        print(f"note: {note}", file=sys.stderr)
+    chunk = 64 if args.chunk is None else args.chunk
+    team.run(parsed, args.out, chunk=chunk, threads=args.threads, progress=not args.no_progress)

@@ -9,6 +9,9 @@ last), so a reader never sees a partial file and a chunk is finished exactly whe
 exists. Readers that list the directories (pandas, pyarrow, polars, duckdb with `*.parquet`)
 ignore the hidden temporaries. Every part carries the spec and the run metadata in its parquet
 key-value metadata (`passwmr.spec`, `passwmr.run`).
+
+A team sweep (team.py; its sweep.toml has a [team] table) has the same layout with teams/ in place
+of robots/ (one row per team), written by the same code (`TeamStore`); `load` reads either kind.
 """
 
 from __future__ import annotations
@@ -54,6 +57,8 @@ class Store:
                 )
             return None
         text = path.read_text()
+        if _is_team(text):
+            raise InvalidInputError(f"{self.root} holds a team sweep; use another --out or remove it")
         return parse(text), _run_table(text)
 
     def initialize(self, spec: Spec, run: dict) -> None:
@@ -84,6 +89,34 @@ class Store:
         name = part_name(start, stop)
         _write_parquet(self.switches_dir / name, switches, meta)
         _write_parquet(self.robots_dir / name, robots, meta)
+
+
+class TeamStore(Store):
+    """The files of a team sweep: the parts of teams/ play the role of robots/ (a chunk is finished
+    exactly when its teams part exists), and sweep.toml holds a team spec."""
+
+    def __init__(self, root: str | Path):
+        super().__init__(root)
+        self.robots_dir = self.root / "teams"
+
+    def read_spec(self):
+        path = self.root / SPEC_FILE
+        if path.exists() and not _is_team(path.read_text()):
+            raise InvalidInputError(
+                f"{self.root} holds a sweep of single robots; use another --out or remove it"
+            )
+        if not path.exists():
+            return super().read_spec()  # None, or the refusal of a non-empty directory
+        from .team import parse as parse_team
+
+        text = path.read_text()
+        return parse_team(text), _run_table(text)
+
+
+def _is_team(text: str) -> bool:
+    from .team import is_team_spec
+
+    return is_team_spec(text)
 
 
 def metadata(spec: Spec, run: dict) -> dict[bytes, bytes]:
@@ -153,8 +186,49 @@ class Dataset:
         return simulate(robots, **settings, log_switches=log_switches, record_every=record_every)
 
 
-def load(root: str | Path) -> Dataset:
-    """Read the sweep in directory `root` (finished chunks only, if it is still running)."""
+@dataclass(frozen=True)
+class TeamDataset:
+    """A team sweep read back: `teams` (one row per team, by team id), `switches`, and the `spec`."""
+
+    root: Path
+    spec: object  # a team.TeamSpec
+    run: dict
+    teams: pd.DataFrame
+    switches: pd.DataFrame
+
+    @property
+    def complete(self) -> bool:
+        return len(self.teams) == self.spec.n_teams
+
+    def inputs(self, team: int) -> tuple[dict, dict]:
+        """The `simulate_team` input (the long table) of one team and its settings, from the spec."""
+        from .team import members, teams
+
+        where, cols = teams(self.spec, team, team + 1)
+        graph, supervisor, decouple = self.spec.arms[int(where.arm[0])]
+        settings = {
+            "graph": graph,
+            "dt": self.spec.dt,
+            "t_end": float(self.spec.t_end_of(cols["size"][0])),
+            "supervisor": supervisor,
+            "decouple": decouple,
+        }
+        return members(self.spec, where, cols), settings
+
+    def rerun(self, team: int, *, log_switches: int = 10_000, record_every: int | None = None):
+        """Simulate one team of the sweep again, e.g. to look at a violation `summarize` names."""
+        from ..team import simulate_team
+
+        robots, settings = self.inputs(team)
+        return simulate_team(robots, **settings, log_switches=log_switches, record_every=record_every)
+
+
+def load(root: str | Path) -> Dataset | TeamDataset:
+    """Read the sweep in directory `root` (finished chunks only, if it is still running); a team
+    sweep gives a TeamDataset."""
+    path = Path(root) / SPEC_FILE
+    if path.exists() and _is_team(path.read_text()):
+        return _load_teams(TeamStore(root))
     store = Store(root)
     if not (store.root / SPEC_FILE).exists():
         raise InvalidInputError(f"{store.root}: no {SPEC_FILE}; not a sweep directory")
@@ -169,6 +243,18 @@ def load(root: str | Path) -> Dataset:
             f"{store.root}/robots: a robot appears twice; the directory was tampered with"
         )
     return Dataset(store.root, spec, run, robots, switches)
+
+
+def _load_teams(store: TeamStore) -> TeamDataset:
+    spec, run = store.read_spec()
+    parts = store.finished()
+    if not parts:
+        raise InvalidInputError(f"{store.root}: no finished chunk yet")
+    teams = _read(store.robots_dir, parts).sort_values("team", kind="stable", ignore_index=True)
+    switches = _read(store.switches_dir, parts).sort_values(["team", "i"], kind="stable", ignore_index=True)
+    if not np.array_equal(teams["team"].to_numpy(), np.unique(teams["team"].to_numpy())):
+        raise InvalidInputError(f"{store.robots_dir}: a team appears twice; the directory was tampered with")
+    return TeamDataset(store.root, spec, run, teams, switches)
 
 
 def _read(folder: Path, parts: list[tuple[int, int]]) -> pd.DataFrame:
