@@ -15,9 +15,15 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..sweep.dataset import load
+    from ..sweep import team
+    from ..sweep.dataset import TeamDataset, load
     from ..sweep.plots import plot_all
 
-    for path in plot_all(load(args.dir), args.out, tuple(args.heatmap) if args.heatmap else None):
+    data = load(args.dir)
+    if isinstance(data, TeamDataset):  # a team sweep (Sec. V) has figures of its own
+        paths = team.plot_all(data, args.out)
+    else:
+        paths = plot_all(data, args.out, tuple(args.heatmap) if args.heatmap else None)
+    for path in paths:
         print(path)
     return 0
