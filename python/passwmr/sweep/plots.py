@@ -173,6 +173,10 @@ def phi_vs_ratio(data: Dataset, path: Path) -> None:
     robots = data.robots
     fig, ax = plt.subplots(figsize=(7, 5.5), constrained_layout=True)
     floor = 1e-8
+    ratios = robots["ratio_min_over_c_m"].to_numpy()
+    ratios = ratios[np.isfinite(ratios) & (ratios > 0)]
+    # a fixed geometry (one theta2) gives one ratio: a log axis over a few per cent has no ticks to show
+    narrow = ratios.size == 0 or ratios.max() < 2 * ratios.min()
     for arm, name, mask in _arms(data):
         sub = robots[mask]
         ratio = sub["ratio_min_over_c_m"].to_numpy()
@@ -183,7 +187,8 @@ def phi_vs_ratio(data: Dataset, path: Path) -> None:
                    rasterized=True)  # fmt: skip
     ax.axvline(1, color="black", lw=0.8, ls="--")
     ax.axhline(1, color="black", lw=0.8, ls="--")
-    ax.set_xscale("log")
+    if not narrow:
+        ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(r"ratio_min / $c_m$   (min over switches outside L of dist$(p, M_{new})/\sqrt{\varphi_v}$)")
     ax.set_ylabel(r"final $\varphi_v / \delta_o^2$   (< 1: in L at t_end)")
