@@ -72,3 +72,12 @@ def test_the_theorem_supervisor_needs_c_m_and_the_start_must_be_free():
     start = {"x0": 2.0, "y0": 0.0, "theta0": 0.0}
     dwell = passwmr.simulate(start, t_end=0.01, supervisor="dwell", world=WORLD)
     assert dwell.summary["c_m"].isna().all()
+
+
+def test_a_robot_that_jumps_into_an_obstacle_within_one_step_is_collided_not_diverged():
+    # 40 m/s towards the obstacle with dt = 0.02: RK4's stages land past its wall within one step.
+    robots = {"x0": [1.6], "y0": [0.1], "theta0": [np.pi], "v0": [40.0], "c_m": 0.5}
+    for simulate in (passwmr.simulate, reference.simulate):
+        s = simulate(robots, dt=0.02, t_end=1.0, supervisor="dwell", world=WORLD).summary
+        assert s["status"][0] == "collided"
+        assert np.hypot(s["x"][0] - 0.8, s["y"][0] - 0.1) < 0.25  # it stopped inside the obstacle

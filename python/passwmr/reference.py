@@ -61,6 +61,9 @@ def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
     return (alpha * (np.sin(psi_o - dpsi) - np.sin(dpsi)))[()]
 
 
+BETA_FLOOR = 1e-300
+
+
 def beta(x, y, world):
     """The sphere world's obstacle function (R^2 - |q - c|^2) prod_i (|q - o_i|^2 - r_i^2) and its
     gradient: positive exactly in the free space."""
@@ -82,7 +85,10 @@ def phi_v(x, y, p):
     if world is None:
         return p["k_v"] / 2 * gamma
     kappa = world["kappa"]
-    return p["scale"] * gamma / (gamma**kappa + beta(x, y, world)[0]) ** (1 / kappa)
+    # beta floored where the potential is evaluated: past a wall (an RK4 stage may step there)
+    # it stays finite, and the clearance, not a NaN, ends the run as "collided"
+    b = np.maximum(beta(x, y, world)[0], BETA_FLOOR)
+    return p["scale"] * gamma / (gamma**kappa + b) ** (1 / kappa)
 
 
 def grad_phi_v(x, y, p):
@@ -94,6 +100,7 @@ def grad_phi_v(x, y, p):
     kappa = world["kappa"]
     gamma = ex**2 + ey**2
     b, bx, by = beta(x, y, world)
+    b = np.maximum(b, BETA_FLOOR)
     factor = p["scale"] * (gamma**kappa + b) ** (-1 - 1 / kappa)
     return factor * (b * 2 * ex - gamma / kappa * bx), factor * (b * 2 * ey - gamma / kappa * by)
 

@@ -85,6 +85,11 @@ impl World {
     }
 }
 
+/// beta is floored here where the potential is evaluated: outside the free space (an RK4 stage
+/// may step past a wall) the potential stays finite, so the step ends and the robot is reported
+/// "collided" by its clearance, not "diverged" by a NaN.
+pub const BETA_FLOOR: f64 = 1e-300;
+
 /// The sphere-world potential for a pack of robots (each with its goal and k_v).
 #[derive(Debug, Clone, Copy)]
 pub struct SphereWorld<'a, T> {
@@ -115,7 +120,7 @@ impl<T: Real> Potential<T> for SphereWorld<'_, T> {
     fn phi_v(&self, x: T, y: T) -> T {
         let (ex, ey) = (x - self.x_d, y - self.y_d);
         let gamma = ex * ex + ey * ey;
-        let (beta, _) = self.world.beta(x, y);
+        let beta = self.world.beta(x, y).0.max(T::splat(BETA_FLOOR));
         let kappa = self.world.kappa;
         self.scale * gamma / (gamma.powf(kappa) + beta).powf(1.0 / kappa)
     }
@@ -126,6 +131,7 @@ impl<T: Real> Potential<T> for SphereWorld<'_, T> {
         let (ex, ey) = (x - self.x_d, y - self.y_d);
         let gamma = ex * ex + ey * ey;
         let (beta, grad_beta) = self.world.beta(x, y);
+        let beta = beta.max(T::splat(BETA_FLOOR));
         let kappa = self.world.kappa;
         let factor = self.scale * (gamma.powf(kappa) + beta).powf(-1.0 - 1.0 / kappa);
         let pull = gamma * (1.0 / kappa);
