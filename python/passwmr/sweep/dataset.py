@@ -169,14 +169,8 @@ class Dataset:
     def inputs(self, robot: int) -> tuple[dict, dict]:
         """The `simulate` input of one robot and its settings, recomputed from the spec."""
         where, cols = sampling.robots(self.spec, robot, robot + 1)
-        supervisor, decouple = self.spec.arms[int(where.arm[0])]
-        settings = {
-            "dt": self.spec.dt,
-            "t_end": self.spec.t_end,
-            "supervisor": supervisor,
-            "decouple": decouple,
-        }
-        return sampling.simulate_inputs(cols), settings
+        # every setting of the arm: supervisor, decouple, controller and the world
+        return sampling.simulate_inputs(cols), self.spec.settings(int(where.arm[0]))
 
     def rerun(self, robot: int, *, log_switches: int = 10_000, record_every: int | None = None):
         """Simulate one robot of the sweep again, e.g. to look at a violation `summarize` names."""

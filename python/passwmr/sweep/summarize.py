@@ -87,7 +87,8 @@ def arm_text(robots: pd.DataFrame) -> list[str]:
     status = robots["status"].value_counts()
     never = int(robots["t_enter"].isna().sum())
     lines = [
-        f"  robots {n}: ok {int(status.get('ok', 0))}, diverged {int(status.get('diverged', 0))}",
+        f"  robots {n}: ok {int(status.get('ok', 0))}, diverged {int(status.get('diverged', 0))}"
+        + (f", collided {int(status['collided'])}" if "collided" in status else ""),
         f"  entered L                {_count(int(robots['entered'].sum()), n)}",
         f"  settled                  {_count(int(robots['settled'].sum()), n)}"
         "   (in L, sigma = 1, theta at theta1)",
@@ -182,10 +183,10 @@ def summarize(data: Dataset | TeamDataset) -> str:
     ]
     if spec.description:
         lines.append(f"  {spec.description}")
-    for arm, (supervisor, decouple) in enumerate(spec.arms):
+    for arm in range(len(spec.arms)):
         sub = robots.loc[robots["arm"].to_numpy() == arm]
         lines.append("")
-        lines.append(f"arm {arm}: supervisor {supervisor}, decouple {str(decouple).lower()}")
+        lines.append(f"arm {arm}: {spec.arm_name(arm)}")
         if sub.empty:
             lines.append("  no robots finished yet")
             continue
