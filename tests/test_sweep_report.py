@@ -73,7 +73,7 @@ def test_summarize_prints_the_measured_numbers(sweep_dir, capsys):
     assert f"sweep report: {data.spec.n_robots} of {data.spec.n_robots} robots" in text
     for arm, name in enumerate(("theorem", "dwell")):
         sub = data.robots[data.robots["arm"] == arm]
-        block = text.split(f"arm {arm}: supervisor {name}")[1]
+        block = text.split(f"arm {arm}: {name}")[1]
         assert re.search(rf"entered L\s+{sub['entered'].sum()} ", block)
         median = f"{np.quantile(sub['n_switch'], 0.5):.0f}"
         assert re.search(rf"n_switch(\s+\d+){{2}}\s+{median}\s", block)
