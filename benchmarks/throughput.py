@@ -211,8 +211,11 @@ def peak_rss_child(n: int, t_end: float) -> dict:
 
 
 def rss_child(n: int, t_end: float) -> None:
-    """The measured child: build n robots, simulate them, and say what its own counters saw."""
-    columns = robots(n)
+    """The measured child: build n robots, simulate them, and say what its own counters saw.
+
+    Constant columns are passed as scalars, as a user passes them (the core takes them once).
+    """
+    columns = {k: v if np.ptp(v) else float(v[0]) for k, v in robots(n).items()}
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     passwmr.simulate(columns, dt=DT, t_end=t_end, supervisor="theorem", log_switches=0)
     after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

@@ -144,17 +144,12 @@ fn settings_of(
     }))
 }
 
-/// The columns as the run reads them. A deliberate copy: the run reads its inputs with the
-/// interpreter detached, so it owns them (a column of one value stays one value).
-fn owned_columns(columns: &Bound<'_, PyDict>) -> PyResult<Vec<Vec<f64>>> {
-    extract_columns(columns)?
-        .iter()
-        .map(|a| Ok(a.as_slice()?.to_vec()))
-        .collect()
-}
-
-fn borrow(columns: &[Vec<f64>]) -> Vec<&[f64]> {
-    columns.iter().map(Vec::as_slice).collect()
+/// Borrow the columns' data (a column of one value stays one value). No copy: the run reads them
+/// with the interpreter detached while the readonly borrows are held, as numpy's own ufuncs do
+/// with the GIL released; writing to these arrays from another thread during the call is the
+/// caller's race, as it would be with numpy.
+fn borrow<'a>(arrays: &'a [PyReadonlyArray1<'_, f64>]) -> PyResult<Vec<&'a [f64]>> {
+    arrays.iter().map(|a| Ok(a.as_slice()?)).collect()
 }
 
 /// Check the robots' columns and the settings as simulate would, raising InvalidInputError.
@@ -173,7 +168,8 @@ fn validate(
     controller: &str,
     world: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<()> {
-    let owned = owned_columns(columns)?;
+    let arrays = extract_columns(columns)?;
+    let slices = borrow(&arrays)?;
     let parsed = settings_of(
         dt,
         t_end,
@@ -186,7 +182,7 @@ fn validate(
         threads,
     )?;
     parsed
-        .and_then(|(settings, _)| validate_columns(&borrow(&owned), &settings))
+        .and_then(|(settings, _)| validate_columns(&slices, &settings))
         .map_err(|e| to_pyerr(py, e))
 }
 
@@ -214,8 +210,8 @@ fn simulate<'py>(
     controller: &str,
     world: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Tables<'py>> {
-    let owned = owned_columns(columns)?;
-    let slices = borrow(&owned);
+    let arrays = extract_columns(columns)?;
+    let slices = borrow(&arrays)?;
     let (settings, threads) = settings_of(
         dt,
         t_end,
