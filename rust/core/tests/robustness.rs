@@ -163,7 +163,9 @@ fn the_polar_baseline_stabilizes_the_posture_without_switching() {
             o.state
         );
         // the polar law wraps its angles: the heading converges to theta1 modulo 2 pi
-        let heading_error = (o.state[2] - theta1).sin().atan2((o.state[2] - theta1).cos());
+        let heading_error = (o.state[2] - theta1)
+            .sin()
+            .atan2((o.state[2] - theta1).cos());
         assert!(heading_error.abs() < 1e-3, "{row:?}: {:?}", o.state);
         assert!(o.t_enter.is_finite());
     }
