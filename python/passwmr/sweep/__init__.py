@@ -4,6 +4,8 @@
     sampling.py                 which robot gets which values (a function of (seed, robot id))
     bounds.py                   Theorem 1's hypotheses and claims per robot
     runner.py, progress.py      chunks, resume, the progress line
+    distributed.py              the same chunks as Dask tasks (`passwmr sweep --dask`)
+    team.py                     sweeps of teams (a spec with a [team] table, Sec. V)
     dataset.py                  the files on disk and `load`
     summarize.py, plots.py      reading results
 
