@@ -70,16 +70,23 @@ def plan(spec: Spec, out, *, chunk: int = 1024, threads: int | None = None) -> P
     if chunk < 1:
         raise InvalidInputError(f"chunk = {chunk}: must be >= 1")
     store = Store(out)
+    run_meta, todo = prepare(spec, store, spec.n_robots, chunk, lambda: validate(spec, threads=threads))
+    return Plan(spec, store, run_meta, metadata(spec, run_meta), todo)
+
+
+def prepare(spec, store, total: int, chunk: int, check) -> tuple[dict, list[tuple[int, int]]]:
+    """What every plan does, for robots or teams: refuse a store holding another sweep, `check()`
+    the whole design, record the spec, and list the unfinished chunks of `total` items."""
     stored = store.read_spec()
     if stored is not None:
         _refuse_other(store, spec, *stored)
-    validate(spec, threads=threads)
+    check()
     run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
     store.initialize(spec, run_meta)
     store.clean()
-    gaps = _gaps(store.finished(), spec.n_robots)
+    gaps = _gaps(store.finished(), total)
     todo = [(a, min(a + chunk, stop)) for start, stop in gaps for a in range(start, stop, chunk)]
-    return Plan(spec, store, run_meta, metadata(spec, run_meta), todo)
+    return run_meta, todo
 
 
 def write(

@@ -57,7 +57,7 @@ from . import sampling
 from .dataset import TeamStore, metadata
 from .distributions import Distribution, Entry, Fixed, Grid, parse_entry
 from .progress import Progress
-from .runner import _gaps, _now, _refuse_other, versions
+from .runner import prepare
 from .spec import Spec, dumps, tomllib
 from .spec import _refuse_unknown as refuse_unknown
 from .spec import parse as parse_sweep
@@ -504,15 +504,7 @@ def plan(spec: TeamSpec, out, *, chunk: int = 64, threads: int | None = None) ->
     if chunk < 1:
         raise InvalidInputError(f"chunk = {chunk}: must be >= 1")
     store = TeamStore(out)
-    stored = store.read_spec()
-    if stored is not None:
-        _refuse_other(store, spec, *stored)
-    validate(spec, threads=threads)
-    run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
-    store.initialize(spec, run_meta)
-    store.clean()
-    gaps = _gaps(store.finished(), spec.n_teams)
-    todo = [(a, min(a + chunk, stop)) for start, stop in gaps for a in range(start, stop, chunk)]
+    run_meta, todo = prepare(spec, store, spec.n_teams, chunk, lambda: validate(spec, threads=threads))
     return Plan(spec, store, run_meta, metadata(spec, run_meta), todo, sizes(spec))
 
 

@@ -118,10 +118,9 @@ struct Books {
     phi_decreasing: bool,
     premise_all: bool,
     ratio_min: f64,
-    effort: f64,
     status: Status,
-    /// The state where a diverged run stopped.
-    stopped_at: Option<State>,
+    /// The state and the effort where a diverged or collided run stopped.
+    stopped_at: Option<(State, f64)>,
     switches: Vec<SwitchRecord>,
     trajectory: Vec<Sample>,
 }
@@ -255,7 +254,6 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 phi_decreasing: true,
                 premise_all: true,
                 ratio_min: f64::NAN,
-                effort: 0.0,
                 status: Status::Ok,
                 stopped_at: None,
                 switches: Vec::new(),
@@ -313,13 +311,6 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
         s = rk4_step_from(&drive, &s, k1, dt);
 
-        // The effort of every running robot, the step that ends a run included.
-        for i in 0..n {
-            if !done[i] {
-                books[i].effort = effort.0[i];
-            }
-        }
-
         // Measurement instants: every step, or every n_c steps where the control is sampled.
         let instant: [bool; L] = if options.sampled {
             std::array::from_fn(|i| n_c[i] == 0 || k % n_c[i] == 0)
@@ -341,7 +332,15 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             let seen = potential.dist_along(y[X], y[Y], (normal_cos, normal_sin));
             (potential.phi_v(y[X], y[Y]), estimate.kappa_v(y[V]), seen)
         } else {
-            (phi, estimate.kappa_v(s[V]), dist)
+            (
+                phi,
+                if mismatched {
+                    estimate.kappa_v(s[V])
+                } else {
+                    kappa_v
+                },
+                dist,
+            )
         };
 
         // The common case is branch-free over the lanes; a lane that switches, stops being
@@ -388,7 +387,8 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     } else {
                         Status::Collided
                     };
-                    b.stopped_at = Some(lane_state(&s, i));
+                    // the effort so far includes this last step
+                    b.stopped_at = Some((lane_state(&s, i), effort.0[i]));
                     done[i] = true;
                     continue;
                 }
@@ -464,7 +464,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         .enumerate()
         .map(|(i, b)| {
             let r = robot(i);
-            let state = b.stopped_at.unwrap_or_else(|| lane_state(&s, i));
+            let (state, effort) = b
+                .stopped_at
+                .unwrap_or_else(|| (lane_state(&s, i), effort.0[i]));
             let outcome = Outcome {
                 state,
                 sigma: sigma[i],
@@ -483,7 +485,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 phi_decreasing: b.phi_decreasing,
                 premise_all: b.premise_all,
                 ratio_min: b.ratio_min,
-                effort: b.effort,
+                effort,
                 status: b.status,
             };
             RobotRun {

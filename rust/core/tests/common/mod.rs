@@ -58,16 +58,14 @@ pub fn robot(overrides: &[(&str, f64)], settings: &Settings) -> Robot {
     robots(&[overrides], settings).expect("valid robot")[0]
 }
 
-/// A deterministic pseudo-random stream in [0, 1) (SplitMix64), so tests need no crate.
+/// A deterministic pseudo-random stream in [0, 1): the core's own SplitMix64 over a counter.
 pub struct Stream(pub u64);
 
 impl Stream {
     pub fn next(&mut self) -> f64 {
+        let z = passwmr_core::sensor::splitmix64(self.0);
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        (z >> 11) as f64 / (1u64 << 53) as f64
     }
 
     pub fn uniform(&mut self, low: f64, high: f64) -> f64 {

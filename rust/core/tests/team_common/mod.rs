@@ -56,22 +56,10 @@ pub fn teams(rows: &[Row], settings: &Settings, graph: Graph) -> Result<Vec<Team
     teams_from_columns(&slices, settings, graph)
 }
 
-/// A deterministic pseudo-random stream in [0, 1) (SplitMix64), so tests need no crate.
-pub struct Stream(pub u64);
-
-impl Stream {
-    pub fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    pub fn uniform(&mut self, low: f64, high: f64) -> f64 {
-        low + (high - low) * self.next()
-    }
-}
+// The same stream as the single-robot tests'.
+#[path = "../common/mod.rs"]
+mod common;
+pub use common::Stream;
 
 /// The rows of team `id` with n robots at random about the origin with random plants; `shared`
 /// overrides team-level columns on every row.
