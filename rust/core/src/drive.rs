@@ -8,10 +8,10 @@ use nalgebra::Vector2;
 use crate::actuator::Wheels;
 use crate::baseline::PolarLaw;
 use crate::control::ControlLaw;
-use crate::integrator::VectorField;
+use crate::integrator::HeadingField;
 use crate::model::{State, THETA};
 use crate::potential::Potential;
-use crate::real::{Lanes, Real};
+use crate::real::{Lanes, Real, turn};
 
 /// Which options some robot of the pack uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,8 +43,10 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
     #[inline(always)]
     pub fn control(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> Vector2<Lanes<L>> {
         let (measured, seen) = if self.options.noisy {
+            // the measured heading is z's turned through its error: a noiseless lane of a noisy
+            // pack sees exactly what it would alone
             let y = z + self.error;
-            (y, y[THETA].sin_cos())
+            (y, turn(heading, self.error[THETA], y[THETA]))
         } else {
             (*z, heading)
         };
@@ -60,32 +62,34 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
         }
     }
 
-    /// The input the plant receives at state z, and (sin, cos) of z's heading.
+    /// The input the plant receives at state z, whose heading is `heading` = (sin, cos).
     #[inline(always)]
-    pub fn input(&self, z: &State<Lanes<L>>) -> (Vector2<Lanes<L>>, (Lanes<L>, Lanes<L>)) {
-        let heading = z[THETA].sin_cos();
+    pub fn input(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> Vector2<Lanes<L>> {
         let u = self.control(z, heading);
         if self.options.sampled {
             let pick = |j: usize| Lanes::select(self.sampled, self.held[j], u[j]);
-            (Vector2::new(pick(0), pick(1)), heading)
+            Vector2::new(pick(0), pick(1))
         } else {
-            (u, heading)
+            u
         }
     }
 
-    /// The first RK4 stage and the input behind it (for the effort).
+    /// The first RK4 stage, the input behind it (for the effort) and (sin, cos) of s's heading.
     #[inline(always)]
-    pub fn first_stage(&self, s: &State<Lanes<L>>) -> (State<Lanes<L>>, Vector2<Lanes<L>>) {
-        let (u, heading) = self.input(s);
-        (self.law.plant.derivative_with(s, u, heading), u)
+    pub fn first_stage(&self, s: &State<Lanes<L>>) -> FirstStage<L> {
+        let heading = s[THETA].sin_cos();
+        let u = self.input(s, heading);
+        (self.law.plant.derivative_with(s, u, heading), u, heading)
     }
 }
 
-/// By reference: RK4 then takes a pointer, not a copy of the pack's drive, at every step.
-impl<const L: usize, P: Potential<Lanes<L>>> VectorField<Lanes<L>, 5> for &Drive<'_, L, P> {
+/// What [`Drive::first_stage`] returns: k1, u and (sin, cos) of theta.
+pub type FirstStage<const L: usize> = (State<Lanes<L>>, Vector2<Lanes<L>>, (Lanes<L>, Lanes<L>));
+
+impl<const L: usize, P: Potential<Lanes<L>>> HeadingField<Lanes<L>> for Drive<'_, L, P> {
     #[inline(always)]
-    fn eval(&self, z: &State<Lanes<L>>) -> State<Lanes<L>> {
-        let (u, heading) = self.input(z);
+    fn eval_with(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> State<Lanes<L>> {
+        let u = self.input(z, heading);
         self.law.plant.derivative_with(z, u, heading)
     }
 }

@@ -2,7 +2,8 @@
 
 use nalgebra::{DVector, SVector};
 
-use crate::real::Real;
+use crate::model::{State, THETA};
+use crate::real::{Real, turn};
 
 /// A vector field s' = f(s). The hot path implements it on a struct with an always-inlined
 /// `eval`, not as a closure: a closure is compiled apart, without the SIMD instruction set of
@@ -25,22 +26,47 @@ pub fn rk4_step<T: Real, const N: usize>(
     s: &SVector<T, N>,
     dt: f64,
 ) -> SVector<T, N> {
-    let k1 = f.eval(s);
-    rk4_step_from(f, s, k1, dt)
-}
-
-/// One RK4 step whose first stage k1 = f(s) the caller has already evaluated.
-#[inline(always)]
-pub fn rk4_step_from<T: Real, const N: usize>(
-    f: impl VectorField<T, N>,
-    s: &SVector<T, N>,
-    k1: SVector<T, N>,
-    dt: f64,
-) -> SVector<T, N> {
     let half = T::splat(0.5 * dt);
+    let k1 = f.eval(s);
     let k2 = f.eval(&(s + k1 * half));
     let k3 = f.eval(&(s + k2 * half));
     let k4 = f.eval(&(s + k3 * T::splat(dt)));
+    s + (k1 + (k2 + k3) * T::splat(2.0) + k4) * T::splat(dt / 6.0)
+}
+
+/// The robot's vector field with (sin, cos) of the heading passed in by the caller.
+pub trait HeadingField<T> {
+    fn eval_with(&self, s: &State<T>, heading: (T, T)) -> State<T>;
+}
+
+/// One RK4 stage: the field at z = s + h k, its heading `heading` (of s) turned through h k_theta.
+#[inline(always)]
+fn stage<T: Real>(
+    f: &impl HeadingField<T>,
+    s: &State<T>,
+    heading: (T, T),
+    k: &State<T>,
+    h: T,
+) -> State<T> {
+    let z = s + k * h;
+    f.eval_with(&z, turn(heading, k[THETA] * h, z[THETA]))
+}
+
+/// One RK4 step whose first stage k1 = f(s) the caller has already evaluated with `heading` =
+/// (sin, cos) of s's theta. The later stages turn that heading through their increment of theta
+/// (see [`turn`]) instead of reducing a fresh angle: one sin/cos reduction per step, not four.
+#[inline(always)]
+pub fn rk4_step_from<T: Real>(
+    f: &impl HeadingField<T>,
+    s: &State<T>,
+    heading: (T, T),
+    k1: State<T>,
+    dt: f64,
+) -> State<T> {
+    let half = T::splat(0.5 * dt);
+    let k2 = stage(f, s, heading, &k1, half);
+    let k3 = stage(f, s, heading, &k2, half);
+    let k4 = stage(f, s, heading, &k3, T::splat(dt));
     s + (k1 + (k2 + k3) * T::splat(2.0) + k4) * T::splat(dt / 6.0)
 }
 
@@ -56,4 +82,64 @@ pub fn rk4_step_dyn(
     let k3 = f(&(s + &k2 * half));
     let k4 = f(&(s + &k3 * dt));
     s + (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{ClosedLoop, ControlLaw, Gains};
+    use crate::model::{Plant, W};
+    use crate::potential::Quadratic;
+
+    struct Field<'a>(&'a ControlLaw);
+
+    impl HeadingField<f64> for Field<'_> {
+        fn eval_with(&self, s: &State, heading: (f64, f64)) -> State {
+            let u = self.0.u_with(s, 0.4, heading);
+            self.0.plant.derivative_with(s, u, heading)
+        }
+    }
+
+    /// The step of the run (turned headings) is RK4 itself: it stays within rounding of the
+    /// step that takes a fresh sin/cos at every stage, over thousands of steps.
+    #[test]
+    fn turned_stages_make_the_same_rk4_step() {
+        let plant = Plant {
+            m: 1.2,
+            inertia: 0.7,
+            d: 0.3,
+        };
+        let law = ControlLaw {
+            plant,
+            estimate: plant,
+            gains: Gains {
+                b: 2.0,
+                b_w: 1.5,
+                k_w: 9.0,
+            },
+            potential: Quadratic {
+                k_v: 3.0,
+                x_d: 0.2,
+                y_d: -0.1,
+            },
+            decouple: true,
+        };
+        let fresh = ClosedLoop {
+            law: &law,
+            theta_sigma: 0.4,
+        };
+        let dt = 2e-2; // large turns per stage: w reaches several rad/s
+        let (mut a, mut b) = (State::from([1.0, -0.5, 3.0, 0.4, -6.0]), State::zeros());
+        b.copy_from(&a);
+        let mut worst: f64 = 0.0;
+        for _ in 0..2000 {
+            a = rk4_step(fresh, &a, dt);
+            let heading = b[THETA].sin_cos();
+            let k1 = Field(&law).eval_with(&b, heading);
+            b = rk4_step_from(&Field(&law), &b, heading, k1, dt);
+            worst = worst.max((a - b).amax());
+        }
+        assert!(worst < 1e-13, "worst deviation {worst:e}");
+        assert!(b.iter().all(|c| c.is_finite()) && b[W].abs() < 1e-3); // it did settle
+    }
 }

@@ -25,6 +25,8 @@ pub trait Real:
 
     fn splat(value: f64) -> Self;
     fn sin_cos(self) -> (Self, Self);
+    /// (sin z, cos z - 1), exact only for |z| <= pi/4 (see [`turn`]).
+    fn sin_cosm1_reduced(self) -> (Self, Self);
     fn abs(self) -> Self;
     fn sqrt(self) -> Self;
     fn powf(self, exponent: f64) -> Self;
@@ -33,6 +35,8 @@ pub trait Real:
     fn atan2(self, x: Self) -> Self;
     fn le(self, other: Self) -> Self::Mask;
     fn is_finite(self) -> Self::Mask;
+    /// Whether every lane of the mask is set.
+    fn all(mask: Self::Mask) -> bool;
     /// `a` where the mask is set, else `b`.
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
 }
@@ -47,6 +51,14 @@ impl Real for f64 {
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
         sin_cos(self)
+    }
+    #[inline(always)]
+    fn sin_cosm1_reduced(self) -> (Self, Self) {
+        sin_cosm1_reduced(self)
+    }
+    #[inline(always)]
+    fn all(mask: bool) -> bool {
+        mask
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -163,6 +175,18 @@ impl<const L: usize> Real for Lanes<L> {
         (Self(sin), Self(cos))
     }
     #[inline(always)]
+    fn sin_cosm1_reduced(self) -> (Self, Self) {
+        let (mut sin, mut cosm1) = ([0.0; L], [0.0; L]);
+        for i in 0..L {
+            (sin[i], cosm1[i]) = sin_cosm1_reduced(self.0[i]);
+        }
+        (Self(sin), Self(cosm1))
+    }
+    #[inline(always)]
+    fn all(mask: [bool; L]) -> bool {
+        mask.iter().fold(true, |all, &m| all & m)
+    }
+    #[inline(always)]
     fn abs(self) -> Self {
         self.map(f64::abs)
     }
@@ -210,6 +234,40 @@ fn floor_small(x: f64) -> f64 {
     if r > x { r - 1.0 } else { r }
 }
 
+/// The minimax polynomials of Cephes for sin and cos on [-pi/4, pi/4].
+#[allow(clippy::excessive_precision)] // the constants as Cephes publishes them
+mod cephes {
+    pub const SIN: [f64; 6] = [
+        1.589_623_015_765_465_680_60e-10,
+        -2.505_074_776_285_780_728_66e-8,
+        2.755_731_362_138_572_452_13e-6,
+        -1.984_126_982_958_953_859_96e-4,
+        8.333_333_333_322_118_588_78e-3,
+        -1.666_666_666_666_663_072_95e-1,
+    ];
+    pub const COS: [f64; 6] = [
+        -1.135_853_652_138_768_173_00e-11,
+        2.087_570_084_197_473_167_78e-9,
+        -2.755_731_417_929_673_881_12e-7,
+        2.480_158_728_885_170_453_48e-5,
+        -1.388_888_888_887_305_641_16e-3,
+        4.166_666_666_666_659_292_18e-2,
+    ];
+}
+
+#[inline(always)]
+fn horner(c: &[f64; 6], zz: f64) -> f64 {
+    c.iter().fold(0.0, |acc, &ci| acc * zz + ci)
+}
+
+/// (sin z, cos z - 1) for |z| <= pi/4, by the polynomials alone (no reduction).
+#[inline(always)]
+fn sin_cosm1_reduced(z: f64) -> (f64, f64) {
+    let zz = z * z;
+    let sin = z + z * zz * horner(&cephes::SIN, zz);
+    (sin, zz * zz * horner(&cephes::COS, zz) - 0.5 * zz)
+}
+
 /// (sin x, cos x), branch-free: Cody-Waite reduction by pi/4 in three parts and the minimax
 /// polynomials of Cephes on [-pi/4, pi/4]. About 1 ulp for |x| < 1e6; NaN in, NaN out, and NaN
 /// for |x| >= 2^50, where the reduction has no digits left (a heading that large has diverged).
@@ -220,31 +278,14 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     const DP1: f64 = 7.853_981_256_484_985_351_56e-1;
     const DP2: f64 = 3.774_894_707_930_798_176_68e-8;
     const DP3: f64 = 2.695_151_429_079_059_526_45e-15;
-    const SIN: [f64; 6] = [
-        1.589_623_015_765_465_680_60e-10,
-        -2.505_074_776_285_780_728_66e-8,
-        2.755_731_362_138_572_452_13e-6,
-        -1.984_126_982_958_953_859_96e-4,
-        8.333_333_333_322_118_588_78e-3,
-        -1.666_666_666_666_663_072_95e-1,
-    ];
-    const COS: [f64; 6] = [
-        -1.135_853_652_138_768_173_00e-11,
-        2.087_570_084_197_473_167_78e-9,
-        -2.755_731_417_929_673_881_12e-7,
-        2.480_158_728_885_170_453_48e-5,
-        -1.388_888_888_887_305_641_16e-3,
-        4.166_666_666_666_659_292_18e-2,
-    ];
     let ax = x.abs();
     let mut y = floor_small(ax * FOUR_OVER_PI);
     y += y - 2.0 * floor_small(0.5 * y); // round an odd octant up: y is even
     let octant = y - 8.0 * floor_small(0.125 * y); // 0, 2, 4 or 6
     let z = ((ax - y * DP1) - y * DP2) - y * DP3; // ax - y pi/4, in [-pi/4, pi/4]
     let zz = z * z;
-    let horner = |c: &[f64; 6]| c.iter().fold(0.0, |acc, &ci| acc * zz + ci);
-    let s = z + z * zz * horner(&SIN);
-    let c = 1.0 - 0.5 * zz + zz * zz * horner(&COS);
+    let s = z + z * zz * horner(&cephes::SIN, zz);
+    let c = 1.0 - 0.5 * zz + zz * zz * horner(&cephes::COS, zz);
     // ax = z + (octant/2) pi/2: rotate (sin z, cos z) by that many quarter turns.
     let odd = octant == 2.0 || octant == 6.0;
     let (sin_ax, cos_ax) = if odd { (c, s) } else { (s, c) };
@@ -266,6 +307,32 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     )
 }
 
+/// (sin, cos) of theta = theta_0 + delta, given `heading` = (sin, cos) of theta_0: the heading
+/// turned through the small angle delta (the polynomials alone, no reduction), or, in a lane
+/// where |delta| > pi/4 or is not finite, sin_cos(theta) afresh. RK4's later stages turn by
+/// dt w, so this saves three of the four reductions of a step. Each lane's result depends only
+/// on its own inputs, so it is the same whatever the pack width.
+#[inline(always)]
+pub fn turn<T: Real>(heading: (T, T), delta: T, theta: T) -> (T, T) {
+    let small = delta.abs().le(T::splat(std::f64::consts::FRAC_PI_4));
+    let (sin_d, cosm1_d) = delta.sin_cosm1_reduced();
+    let (sin0, cos0) = heading;
+    // the rotation, written as a small correction to (sin0, cos0)
+    let turned = (
+        sin0 + (sin0 * cosm1_d + cos0 * sin_d),
+        cos0 + (cos0 * cosm1_d - sin0 * sin_d),
+    );
+    if T::all(small) {
+        turned
+    } else {
+        let fresh = theta.sin_cos();
+        (
+            T::select(small, turned.0, fresh.0),
+            T::select(small, turned.1, fresh.1),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -282,6 +349,36 @@ mod tests {
         assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
         assert!(sin_cos(2f64.powi(50)).0.is_nan() && sin_cos(-1e16).1.is_nan());
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn turning_a_heading_agrees_with_sin_cos_of_the_sum() {
+        let mut worst: f64 = 0.0;
+        for i in -2000..=2000 {
+            let theta0 = f64::from(i) * 3.1e-3 - 0.7;
+            let delta = f64::from(i % 97) * 7.9e-3 - 0.38; // |delta| < pi/4
+            let theta = theta0 + delta;
+            let (s, c) = turn(sin_cos(theta0), delta, theta);
+            worst = worst
+                .max((s - theta.sin()).abs())
+                .max((c - theta.cos()).abs());
+        }
+        assert!(worst < 4.0 * f64::EPSILON, "worst error {worst:e}");
+        // no turn is no change, bit for bit (a noiseless lane of a noisy pack relies on it)
+        let heading = sin_cos(2.5);
+        assert_eq!(turn(heading, 0.0, 2.5), heading);
+        // a large, infinite or NaN turn falls back to sin_cos of the angle itself
+        assert_eq!(turn(heading, 1.0, 3.5), sin_cos(3.5));
+        assert!(turn(heading, f64::INFINITY, f64::INFINITY).0.is_nan());
+        assert!(turn(heading, f64::NAN, f64::NAN).1.is_nan());
+        // lane by lane, whatever the other lanes need
+        let lanes = turn(
+            (Lanes([heading.0; 2]), Lanes([heading.1; 2])),
+            Lanes([0.1, 2.0]),
+            Lanes([2.6, 4.5]),
+        );
+        assert_eq!((lanes.0.0[0], lanes.1.0[0]), turn(heading, 0.1, 2.6));
+        assert_eq!((lanes.0.0[1], lanes.1.0[1]), sin_cos(4.5));
     }
 
     #[test]

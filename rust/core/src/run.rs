@@ -16,7 +16,7 @@ use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
 use crate::real::{Lanes, Real, sin_cos};
 use crate::sphere_world::SphereWorld;
-use crate::supervisor::Supervisor;
+use crate::supervisor::{Decision, PackSupervisor};
 
 /// How often, in steps, a run looks at the cancel flag.
 const CANCEL_POLL: u64 = 4096;
@@ -125,6 +125,14 @@ struct Books {
     trajectory: Vec<Sample>,
 }
 
+/// What the supervisor sees of one lane after a step.
+#[derive(Clone, Copy)]
+struct Look {
+    finite: bool,
+    now_inside: bool,
+    decision: Decision,
+}
+
 /// Gather one quantity of every robot of the pack into lanes (padding lanes repeat robot 0).
 #[inline(always)]
 fn gather<const L: usize>(robots: &[Robot], f: impl Fn(&Robot) -> f64) -> Lanes<L> {
@@ -230,13 +238,14 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
     let mut s: State<Lanes<L>> = State::from_fn(|j, _| gather(robots, |r| r.initial[j]));
 
     // What the step loop reads and writes every step, per lane.
-    let supervisor: [Supervisor; L] =
-        std::array::from_fn(|i| robot(i).supervisor(settings.supervisor, dt));
+    let supervisor = PackSupervisor::<L>::new(std::array::from_fn(|i| {
+        robot(i).supervisor(settings.supervisor, dt)
+    }));
     let kappa_max_true: [f64; L] = std::array::from_fn(|i| robot(i).kappa_max());
     let mut sigma: [u8; L] = std::array::from_fn(|i| robot(i).sigma0);
     let mut k_last = [0u64; L];
     let phi0 = potential.phi_v(s[X], s[Y]);
-    let mut inside: [bool; L] = std::array::from_fn(|i| phi0.0[i] <= supervisor[i].level);
+    let mut inside: [bool; L] = std::array::from_fn(|i| phi0.0[i] <= supervisor.level[i]);
     let mut done: [bool; L] = std::array::from_fn(|i| i >= n); // padding lanes never report
     let mut books: Vec<Books> = (0..L)
         .map(|i| {
@@ -307,9 +316,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             return None;
         }
         drive.theta_sigma = theta_sigma;
-        let (k1, u1) = drive.first_stage(&s);
+        let (k1, u1, heading) = drive.first_stage(&s);
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
-        s = rk4_step_from(&drive, &s, k1, dt);
+        s = rk4_step_from(&drive, &s, heading, k1, dt);
 
         // Measurement instants: every step, or every n_c steps where the control is sampled.
         let instant: [bool; L] = if options.sampled {
@@ -346,41 +355,47 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         // The common case is branch-free over the lanes; a lane that switches, stops being
         // finite or crosses the boundary of L_{delta_o^2} takes the slow path below.
         let clearance = potential.clearance(s[X], s[Y]);
-        let mut finite = [true; L];
-        let mut now_inside = [false; L];
-        let mut switch = [false; L];
-        let mut premise = [false; L];
-        let mut attention = false;
-        for i in 0..L {
-            for c in s.iter() {
-                finite[i] &= c.0[i].is_finite();
-            }
-            let collided = clearance.0[i] <= 0.0 || clearance.0[i].is_nan();
-            now_inside[i] = phi.0[i] <= supervisor[i].level;
-            let decision = supervisor[i].decide(
+        let look = |i: usize| Look {
+            // not finite, or not in the free space: a collision ends the run like a divergence
+            finite: s
+                .iter()
+                .fold(clearance.0[i] > 0.0, |f, c| f & c.0[i].is_finite()),
+            now_inside: phi.0[i] <= supervisor.level[i],
+            decision: supervisor.lane(i).decide(
                 k - k_last[i],
                 sigma[i],
                 phi_seen.0[i],
                 kappa_seen.0[i],
                 dist_seen.0[i],
-            );
-            switch[i] = decision.switch & instant[i] & !polar;
-            premise[i] = if options.noisy || mismatched {
-                (kappa_v.0[i] <= kappa_max_true[i]) & (dist.0[i] <= supervisor[i].delta_m)
-            } else {
-                decision.premise
-            };
-            finite[i] &= !collided; // a collision ends the run like a divergence, below
-            attention |= !done[i] & (switch[i] | !finite[i] | (now_inside[i] != inside[i]));
+            ),
+        };
+        let mut attention = false;
+        for i in 0..L {
+            let l = look(i);
+            let switch = l.decision.switch & instant[i] & !polar;
+            attention |= !done[i] & (switch | !l.finite | (l.now_inside != inside[i]));
         }
         if attention {
             let t = k as f64 * dt;
+            let looks: [Look; L] = std::array::from_fn(look);
             for i in 0..n {
                 if done[i] {
                     continue;
                 }
                 let b = &mut books[i];
-                if !finite[i] {
+                let Look {
+                    finite,
+                    now_inside,
+                    decision,
+                } = looks[i];
+                let switch = decision.switch & instant[i] & !polar;
+                // Conditions 1)-2) on the true state with the true mass (Theorem 1's premise).
+                let premise = if options.noisy || mismatched {
+                    (kappa_v.0[i] <= kappa_max_true[i]) & (dist.0[i] <= supervisor.delta_m[i])
+                } else {
+                    decision.premise
+                };
+                if !finite {
                     let lost = lane_state(&s, i).iter().any(|c| !c.is_finite());
                     b.status = if lost {
                         Status::Diverged
@@ -392,11 +407,11 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     done[i] = true;
                     continue;
                 }
-                if now_inside[i] != inside[i] {
-                    inside[i] = now_inside[i];
+                if now_inside != inside[i] {
+                    inside[i] = now_inside;
                     b.t_enter = if inside[i] { t } else { f64::NAN };
                 }
-                if switch[i] {
+                if switch {
                     let (x, y) = (s[X].0[i], s[Y].0[i]);
                     sigma[i] = 3 - sigma[i];
                     k_last[i] = k;
@@ -405,7 +420,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     (normal_cos.0[i], normal_sin.0[i]) = normal;
                     b.n_switch += 1;
                     b.t_last_switch = t;
-                    b.premise_all &= premise[i];
+                    b.premise_all &= premise;
                     let new = (Lanes::splat(normal.0), Lanes::splat(normal.1));
                     let dist_new = at(|x, y| potential.dist_along(x, y, new), i, x, y);
                     let ratio = dist_new / phi.0[i].sqrt();
@@ -428,7 +443,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                             kappa_v: kappa_v.0[i],
                             dist: dist.0[i],
                             ratio,
-                            premise: premise[i],
+                            premise,
                         });
                     }
                 }
@@ -481,7 +496,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     f64::NAN
                 },
                 c_m: r.c_m,
-                kappa_max: supervisor[i].kappa_max,
+                kappa_max: supervisor.kappa_max[i],
                 phi_decreasing: b.phi_decreasing,
                 premise_all: b.premise_all,
                 ratio_min: b.ratio_min,

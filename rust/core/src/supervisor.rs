@@ -43,6 +43,7 @@ pub struct Decision {
 
 impl Supervisor {
     /// `steps_since` = k - k_last; `dist_old` = dist((x, y), M_sigma) for the current sigma.
+    #[inline(always)]
     pub fn decide(
         &self,
         steps_since: u64,
@@ -53,13 +54,47 @@ impl Supervisor {
     ) -> Decision {
         let slow = kappa_v <= self.kappa_max; // 1)
         let near = dist_old <= self.delta_m; // 2)
-        let needed = phi_v > self.level || sigma != 1; // 3a) or 3b)
+        let needed = (phi_v > self.level) | (sigma != 1); // 3a) or 3b)
         let dwelt = steps_since >= self.n_d;
-        let premise = slow && near;
-        let switch = match self.kind {
-            SupervisorKind::Theorem => premise && needed && dwelt,
-            SupervisorKind::Dwell => needed && dwelt,
-        };
+        let premise = slow & near;
+        // `&` and `|`, not `&&` and `||`: no branch, so a pack's lanes decide in SIMD
+        let theorem = self.kind == SupervisorKind::Theorem;
+        let switch = (premise | !theorem) & needed & dwelt;
         Decision { switch, premise }
+    }
+}
+
+/// The supervisors of a pack of L robots, lane by lane (structure of arrays, so that their
+/// decisions vectorize).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PackSupervisor<const L: usize> {
+    pub kind: SupervisorKind,
+    pub kappa_max: [f64; L],
+    pub level: [f64; L],
+    pub delta_m: [f64; L],
+    pub n_d: [u64; L],
+}
+
+impl<const L: usize> PackSupervisor<L> {
+    pub fn new(lanes: [Supervisor; L]) -> Self {
+        Self {
+            kind: lanes[0].kind,
+            kappa_max: lanes.map(|s| s.kappa_max),
+            level: lanes.map(|s| s.level),
+            delta_m: lanes.map(|s| s.delta_m),
+            n_d: lanes.map(|s| s.n_d),
+        }
+    }
+
+    /// Lane i's supervisor.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> Supervisor {
+        Supervisor {
+            kind: self.kind,
+            kappa_max: self.kappa_max[i],
+            level: self.level[i],
+            delta_m: self.delta_m[i],
+            n_d: self.n_d[i],
+        }
     }
 }
