@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 import pandas as pd
+
+from ._frame import frame
 
 SUMMARY_OUTPUTS = (
     "x", "y", "theta", "v", "w", "sigma", "phi", "kappa_v", "n_switch", "n_switch_inside",
@@ -35,12 +36,14 @@ def build(inputs: dict, outputs: dict, switches: dict, trajectory: dict | None) 
     An input column of one value (a compact default) is spread over the robots here.
     """
     n = len(outputs["status"])
-    summary = {k: np.broadcast_to(v, (n,)) for k, v in inputs.items() if k != "c_m"}
+    summary = {k: v for k, v in inputs.items() if k != "c_m"}
     summary.update({k: outputs[k] for k in SUMMARY_OUTPUTS})
-    frame = pd.DataFrame(summary)
-    traj = None if trajectory is None else pd.DataFrame({k: trajectory[k] for k in TRAJECTORY_COLUMNS})
+
+    def table(columns: dict, names: tuple[str, ...]) -> pd.DataFrame:
+        return frame({k: columns[k] for k in names}, len(columns[names[0]]))
+
     return Result(
-        summary=frame,
-        switches=pd.DataFrame({k: switches[k] for k in SWITCH_COLUMNS}),
-        trajectory=traj,
+        summary=frame(summary, n),
+        switches=table(switches, SWITCH_COLUMNS),
+        trajectory=None if trajectory is None else table(trajectory, TRAJECTORY_COLUMNS),
     )

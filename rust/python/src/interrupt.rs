@@ -9,14 +9,22 @@ use pyo3::prelude::*;
 
 const SIGNAL_POLL: Duration = Duration::from_millis(50);
 
+/// Robot-steps of work below which a run is brief: about a millisecond on one core.
+pub const BRIEF: u64 = 1 << 16;
+
 /// Run `work(cancel)` detached from the interpreter. If a signal handler raises (Ctrl-C gives
 /// KeyboardInterrupt), `cancel` is set, the work is awaited, and the handler's exception returned.
-pub fn detach_interruptible<T, F>(py: Python<'_>, work: F) -> PyResult<T>
+/// `robot_steps` is the size of the work: one under [`BRIEF`] runs on the calling thread, as
+/// a watcher thread would cost more than the run and no one could press Ctrl-C in time.
+pub fn detach_interruptible<T, F>(py: Python<'_>, robot_steps: u64, work: F) -> PyResult<T>
 where
     T: Send,
     F: FnOnce(&AtomicBool) -> T + Send,
 {
     let cancel = AtomicBool::new(false);
+    if robot_steps < BRIEF {
+        return Ok(py.detach(|| work(&cancel)));
+    }
     // Set by the worker before it wakes the caller: `is_finished` may still be false right
     // after the wake-up, and waiting on it would cost a whole poll period.
     let finished = AtomicBool::new(false);

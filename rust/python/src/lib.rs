@@ -225,7 +225,8 @@ fn simulate<'py>(
     )?
     .and_then(|parsed| validate_columns(&slices, &parsed.0).map(|()| parsed))
     .map_err(|e| to_pyerr(py, e))?;
-    let out = detach_interruptible(py, |cancel| {
+    let robots = slices.iter().map(|c| c.len()).max().unwrap_or(0) as u64;
+    let out = detach_interruptible(py, robots * settings.n_steps(), |cancel| {
         run_columns(&slices, &settings, threads, cancel)
     })?
     .map_err(|e| to_pyerr(py, e))?;

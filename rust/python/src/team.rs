@@ -145,8 +145,12 @@ fn simulate_team<'py>(
         record_every,
         threads,
     )?;
-    let runs = detach_interruptible(py, |cancel| run_teams(&teams, &settings, threads, cancel))?
-        .map_err(|e| to_pyerr(py, e))?;
+    let robot_steps =
+        teams.iter().map(|t| t.members.len() as u64).sum::<u64>() * settings.n_steps();
+    let runs = detach_interruptible(py, robot_steps, |cancel| {
+        run_teams(&teams, &settings, threads, cancel)
+    })?
+    .map_err(|e| to_pyerr(py, e))?;
     let (trajectory, team_trajectory) = match settings.record_every {
         Some(_) => (
             Some(trajectory_columns(py, &teams, &runs)?),
