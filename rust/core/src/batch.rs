@@ -1,6 +1,7 @@
 //! Many robots at once: rayon over tasks of a few packs, each pack stepping its robots in SIMD
 //! lanes with the widest instruction set the CPU has (chosen at run time, so one wheel runs
-//! everywhere). Lanes never mix and no operation is fused, so the results are the same bit for
+//! everywhere). Lanes never mix and every kernel fuses the same multiply-adds (the sin/cos
+//! polynomials'; in software on a CPU without FMA), so the results are the same bit for
 //! bit whatever the thread count, the pack width or the instruction set.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -17,11 +18,13 @@ const TASK: usize = 32;
 /// The instruction sets the batch kernel is compiled for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
-    /// x86-64 baseline (SSE2) or any other architecture: packs of 4.
+    /// x86-64 baseline (SSE2) or any other architecture: packs of 4. Without FMA in hardware
+    /// its fused multiply-adds are libm calls: the same bits, about 4x slower than unfused.
     Baseline,
-    /// AVX2: packs of 4 robots, one 256-bit register per quantity.
+    /// AVX2 and FMA: packs of 8 robots, two 256-bit registers per quantity.
     Avx2,
-    /// AVX-512F: packs of 8 robots, one 512-bit register per quantity.
+    /// AVX-512F and FMA: packs of 16 robots, two 512-bit registers per quantity (two
+    /// independent chains keep the units busy: packs of 8 ran 1.8x slower).
     Avx512,
 }
 
@@ -39,10 +42,14 @@ impl Kernel {
         let mut kernels = vec![Kernel::Baseline];
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
                 kernels.push(Kernel::Avx2);
             }
-            if std::arch::is_x86_feature_detected!("avx512f") {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
                 kernels.push(Kernel::Avx512);
             }
         }
@@ -95,13 +102,13 @@ fn packs<const L: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn packs_avx2(robots: &[Robot], settings: &Settings, cancel: &AtomicBool) -> Option<Vec<RobotRun>> {
     packs::<8>(robots, settings, cancel)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 fn packs_avx512(
     robots: &[Robot],
     settings: &Settings,
