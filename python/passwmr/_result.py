@@ -30,20 +30,23 @@ class Result:
     trajectory: pd.DataFrame | None = None
 
 
-def build(inputs: dict, outputs: dict, switches: dict, trajectory: dict | None) -> Result:
+def build(inputs: dict, outputs: dict, switches: dict, trajectory: dict | None, *,
+          handed_over: bool = False) -> Result:  # fmt: skip
     """Assemble a Result from column dictionaries (input columns, then outputs; c_m as used).
 
-    An input column of one value (a compact default) is spread over the robots here.
+    An input column of one value (a compact default) is spread over the robots here. The inputs
+    are copied; the output arrays are too, unless `handed_over` (fresh arrays no one else holds).
     """
     n = len(outputs["status"])
     summary = {k: v for k, v in inputs.items() if k != "c_m"}
     summary.update({k: outputs[k] for k in SUMMARY_OUTPUTS})
+    keep = frozenset(SUMMARY_OUTPUTS + SWITCH_COLUMNS + TRAJECTORY_COLUMNS) if handed_over else frozenset()
 
     def table(columns: dict, names: tuple[str, ...]) -> pd.DataFrame:
-        return frame({k: columns[k] for k in names}, len(columns[names[0]]))
+        return frame({k: columns[k] for k in names}, len(columns[names[0]]), keep)
 
     return Result(
-        summary=frame(summary, n),
+        summary=frame(summary, n, keep),
         switches=table(switches, SWITCH_COLUMNS),
         trajectory=None if trajectory is None else table(trajectory, TRAJECTORY_COLUMNS),
     )

@@ -110,7 +110,24 @@ def to_columns(robots, *, compact: bool = False) -> dict[str, np.ndarray]:
     arrays, n = read_table(robots, COLUMNS, REQUIRED)
     columns = {}
     for name in COLUMNS:
-        value = np.asarray(arrays.get(name, DEFAULTS.get(name)), dtype=np.float64)
-        shape = (1,) if compact and value.ndim == 0 else (n,)
-        columns[name] = np.ascontiguousarray(np.broadcast_to(value, shape))
+        value = arrays.get(name)
+        if value is None:  # a default: one shared read-only array of one value
+            value = _DEFAULT_ARRAYS[name]
+        elif value.ndim == 0:
+            value = value.reshape(1)
+        if value.shape[0] == n and value.flags.c_contiguous:
+            columns[name] = value
+        elif compact and value.shape[0] == 1:
+            columns[name] = value
+        else:
+            columns[name] = np.full(n, value[0]) if value.shape[0] == 1 else np.ascontiguousarray(value)
     return columns
+
+
+def _one_value(x: float) -> np.ndarray:
+    array = np.array([x])
+    array.flags.writeable = False
+    return array
+
+
+_DEFAULT_ARRAYS = {name: _one_value(value) for name, value in DEFAULTS.items()}

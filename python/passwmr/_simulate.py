@@ -39,4 +39,4 @@ def simulate(
         int(log_switches), record_every, threads, str(controller),
         None if world is None else world.as_dict(),
     )  # fmt: skip
-    return build(columns, summary, switches, trajectory)
+    return build(columns, summary, switches, trajectory, handed_over=True)

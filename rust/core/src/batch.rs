@@ -239,19 +239,44 @@ fn batch_len(columns: &[&[f64]]) -> usize {
     columns.iter().map(|c| c.len()).max().unwrap_or(0)
 }
 
+/// The robots start..stop of the columns, built (and validated) in pieces in parallel on the
+/// current rayon pool; an error names the first offending robot in input order.
+fn robots_in(
+    columns: &[&[f64]],
+    start: usize,
+    stop: usize,
+    settings: &Settings,
+) -> Result<Vec<Robot>, Error> {
+    // Pieces small enough that each is built in cache.
+    const PIECE: usize = 4096;
+    let starts: Vec<usize> = (start..stop).step_by(PIECE).collect();
+    let pieces: Vec<Result<Vec<Robot>, Error>> = starts
+        .par_iter()
+        .map(|&a| {
+            let b = (a + PIECE).min(stop);
+            robots_from_columns(&chunk(columns, a, b), settings).map_err(|e| offset(e, a, columns))
+        })
+        .collect();
+    let mut robots = Vec::with_capacity(stop - start);
+    for piece in pieces {
+        robots.extend(piece?);
+    }
+    Ok(robots)
+}
+
 /// Check every robot of the columns (see [`robots_from_columns`]) without running any.
 pub fn validate_columns(columns: &[&[f64]], settings: &Settings) -> Result<(), Error> {
     let n = batch_len(columns);
     settings.validate()?;
     for start in (0..n).step_by(CHUNK) {
-        let stop = (start + CHUNK).min(n);
-        robots_from_columns(&chunk(columns, start, stop), settings)
-            .map_err(|e| offset(e, start, columns))?;
+        robots_in(columns, start, (start + CHUNK).min(n), settings)?;
     }
     Ok(())
 }
 
-/// Validate and run the robots of the columns chunk by chunk, in input order.
+/// Validate and run the robots of the columns chunk by chunk, in input order. Every robot is
+/// validated before any runs: a batch of one chunk is, as its chunk is built; a larger one is
+/// checked whole first.
 pub fn run_columns(
     columns: &[&[f64]],
     settings: &Settings,
@@ -259,14 +284,20 @@ pub fn run_columns(
     cancel: &AtomicBool,
 ) -> Result<BatchOutput, Error> {
     let n = batch_len(columns);
+    if n > CHUNK {
+        in_pool(threads, cancel, || {
+            Some(validate_columns(columns, settings))
+        })??;
+    }
     let mut out = BatchOutput {
         outcomes: Vec::with_capacity(n),
         ..BatchOutput::default()
     };
     for start in (0..n).step_by(CHUNK) {
         let stop = (start + CHUNK).min(n);
-        let robots = robots_from_columns(&chunk(columns, start, stop), settings)
-            .map_err(|e| offset(e, start, columns))?;
+        let robots = in_pool(threads, cancel, || {
+            Some(robots_in(columns, start, stop, settings))
+        })??;
         for (i, run) in run_batch(&robots, settings, threads, cancel)?
             .into_iter()
             .enumerate()

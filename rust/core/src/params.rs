@@ -216,6 +216,40 @@ impl Robot {
     }
 }
 
+/// The index of a column in [`COLUMNS`]; in a `const` block, found at compile time.
+pub const fn column(name: &str) -> usize {
+    let mut j = 0;
+    while j < COLUMNS.len() {
+        if same(COLUMNS[j].as_bytes(), name.as_bytes()) {
+            return j;
+        }
+        j += 1;
+    }
+    panic!("no such column")
+}
+
+const fn same(a: &[u8], b: &[u8]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// `at(j)` is a robot's value of column j; `get!(at, "x0")` its value of x0, the column's index
+/// a constant (no name is looked up per robot).
+macro_rules! get {
+    ($at:ident, $name:literal) => {
+        $at(const { column($name) })
+    };
+}
+
 /// Validate the columns (each of length n, in the order of [`COLUMNS`]) and build the robots.
 /// The first offending value is reported by column, robot index and value.
 pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Vec<Robot>, Error> {
@@ -229,7 +263,6 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
     }
     // A column of one value holds it for every robot (a default or a scalar, not copied n times).
     let n = columns.iter().map(|c| c.len()).max().unwrap_or(0);
-    let col = |name: &str| columns[COLUMNS.iter().position(|c| *c == name).unwrap_or(0)];
     for (name, values) in COLUMNS.iter().zip(columns) {
         if values.len() != n && values.len() != 1 {
             return Err(Error::InvalidSetting {
@@ -238,6 +271,12 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
                 reason: format!("every column must have 1 or {n} values"),
             });
         }
+        // the column's rules, looked up once, not at every value
+        let nan_allowed = NAN_ALLOWED.contains(name);
+        let inf_allowed = *name == "tau_max";
+        let positive = POSITIVE.contains(name);
+        let non_negative = NON_NEGATIVE.contains(name);
+        let special = ["sigma0", "c_m", "noise_seed", "t_c"].contains(name);
         for (robot, &value) in values.iter().enumerate() {
             let fail = |reason: &str| {
                 Err(Error::InvalidValue {
@@ -247,16 +286,19 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
                     reason: reason.to_string(),
                 })
             };
-            let nan_ok = value.is_nan() && NAN_ALLOWED.contains(name);
-            let inf_ok = *name == "tau_max" && value == f64::INFINITY;
+            let nan_ok = nan_allowed && value.is_nan();
+            let inf_ok = inf_allowed && value == f64::INFINITY;
             if !(value.is_finite() || nan_ok || inf_ok) {
                 return fail("must be finite");
             }
-            if POSITIVE.contains(name) && value <= 0.0 {
+            if positive && value <= 0.0 {
                 return fail("must be > 0");
             }
-            if NON_NEGATIVE.contains(name) && value < 0.0 {
+            if non_negative && value < 0.0 {
                 return fail("must be >= 0");
+            }
+            if !special {
+                continue;
             }
             if *name == "sigma0" && value != 1.0 && value != 2.0 {
                 return fail("the switching signal must be 1 or 2");
@@ -274,59 +316,65 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
     }
     (0..n)
         .map(|i| {
-            let get = |name: &str| {
-                let values = col(name);
+            let at = |j: usize| {
+                let values = columns[j];
                 values[if values.len() == 1 { 0 } else { i }]
             };
             let robot = Robot {
-                initial: State::from([get("x0"), get("y0"), get("theta0"), get("v0"), get("w0")]),
-                sigma0: get("sigma0") as u8,
+                initial: State::from([
+                    get!(at, "x0"),
+                    get!(at, "y0"),
+                    get!(at, "theta0"),
+                    get!(at, "v0"),
+                    get!(at, "w0"),
+                ]),
+                sigma0: get!(at, "sigma0") as u8,
                 plant: Plant {
-                    m: get("m"),
-                    inertia: get("inertia"),
-                    d: get("d"),
+                    m: get!(at, "m"),
+                    inertia: get!(at, "inertia"),
+                    d: get!(at, "d"),
                 },
                 gains: Gains {
-                    b: get("b"),
-                    b_w: get("b_w"),
-                    k_w: get("k_w"),
+                    b: get!(at, "b"),
+                    b_w: get!(at, "b_w"),
+                    k_w: get!(at, "k_w"),
                 },
                 potential: Quadratic {
-                    k_v: get("k_v"),
-                    x_d: get("x_d"),
-                    y_d: get("y_d"),
+                    k_v: get!(at, "k_v"),
+                    x_d: get!(at, "x_d"),
+                    y_d: get!(at, "y_d"),
                 },
-                theta: [get("theta1"), get("theta2")],
-                delta_o: get("delta_o"),
-                delta_m: get("delta_m"),
-                tau_d: get("tau_d"),
-                c_m: resolve_c_m(i, get, settings)?,
+                theta: [get!(at, "theta1"), get!(at, "theta2")],
+                delta_o: get!(at, "delta_o"),
+                delta_m: get!(at, "delta_m"),
+                tau_d: get!(at, "tau_d"),
+                c_m: resolve_c_m(i, at, settings)?,
                 estimate: Plant {
-                    m: or_truth(get("m_hat"), get("m")),
-                    inertia: or_truth(get("inertia_hat"), get("inertia")),
-                    d: or_truth(get("d_hat"), get("d")),
+                    m: or_truth(get!(at, "m_hat"), get!(at, "m")),
+                    inertia: or_truth(get!(at, "inertia_hat"), get!(at, "inertia")),
+                    d: or_truth(get!(at, "d_hat"), get!(at, "d")),
                 },
                 wheels: Wheels {
-                    r: get("wheel_r"),
-                    c: get("wheel_c"),
-                    tau_max: get("tau_max"),
+                    r: get!(at, "wheel_r"),
+                    c: get!(at, "wheel_c"),
+                    tau_max: get!(at, "tau_max"),
                 },
                 sensor: Sensor::new(
                     [
-                        get("noise_x"),
-                        get("noise_y"),
-                        get("noise_theta"),
-                        get("noise_v"),
-                        get("noise_w"),
+                        get!(at, "noise_x"),
+                        get!(at, "noise_y"),
+                        get!(at, "noise_theta"),
+                        get!(at, "noise_v"),
+                        get!(at, "noise_w"),
                     ],
-                    get("noise_seed") as u64,
+                    get!(at, "noise_seed") as u64,
                 ),
-                n_c: (get("t_c") / settings.dt).round() as u64,
+                n_c: (get!(at, "t_c") / settings.dt).round() as u64,
                 polar: PolarGains {
-                    k_rho: get("k_rho"),
-                    k_alpha: get("k_alpha"),
-                    k_beta: get("k_beta"),
-                    k_inner: get("k_inner"),
+                    k_rho: get!(at, "k_rho"),
+                    k_alpha: get!(at, "k_alpha"),
+                    k_beta: get!(at, "k_beta"),
+                    k_inner: get!(at, "k_inner"),
                 },
             };
             if let Some(world) = &settings.world {
@@ -365,13 +413,13 @@ fn or_truth(estimate: f64, truth: f64) -> f64 {
 }
 
 /// c_m as given, or the bound (15) when the column is NaN.
-fn resolve_c_m(robot: usize, get: impl Fn(&str) -> f64, settings: &Settings) -> Result<f64, Error> {
+fn resolve_c_m(robot: usize, at: impl Fn(usize) -> f64, settings: &Settings) -> Result<f64, Error> {
     // The baseline runs no supervisor: nothing needs c_m then.
     let kind = match settings.controller {
         Controller::Switching => settings.supervisor,
         Controller::Polar => SupervisorKind::Dwell,
     };
-    let given = get("c_m");
+    let given = get!(at, "c_m");
     if !given.is_nan() {
         return Ok(given);
     }
@@ -389,11 +437,11 @@ fn resolve_c_m(robot: usize, get: impl Fn(&str) -> f64, settings: &Settings) -> 
         };
     }
     let bound = cm_bound(
-        get("k_v"),
-        get("theta1"),
-        get("theta2"),
-        get("delta_o"),
-        get("delta_m"),
+        get!(at, "k_v"),
+        get!(at, "theta1"),
+        get!(at, "theta2"),
+        get!(at, "delta_o"),
+        get!(at, "delta_m"),
     );
     match (bound > 0.0, kind) {
         (true, _) => Ok(bound),
@@ -405,9 +453,9 @@ fn resolve_c_m(robot: usize, get: impl Fn(&str) -> f64, settings: &Settings) -> 
             reason: format!(
                 "the bound (15) is not positive here (cm_bound = {bound} for theta1 = {}, \
                  theta2 = {}, delta_m/delta_o = {}); pass c_m for this robot",
-                get("theta1"),
-                get("theta2"),
-                get("delta_m") / get("delta_o"),
+                get!(at, "theta1"),
+                get!(at, "theta2"),
+                get!(at, "delta_m") / get!(at, "delta_o"),
             ),
         }),
     }

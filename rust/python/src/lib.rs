@@ -223,7 +223,6 @@ fn simulate<'py>(
         record_every,
         threads,
     )?
-    .and_then(|parsed| validate_columns(&slices, &parsed.0).map(|()| parsed))
     .map_err(|e| to_pyerr(py, e))?;
     let robots = slices.iter().map(|c| c.len()).max().unwrap_or(0) as u64;
     let out = detach_interruptible(py, robots * settings.n_steps(), |cancel| {
