@@ -362,20 +362,27 @@ def full(results: dict, n: int, t_end: float, n_numpy: int) -> bool:
     each = ", ".join(f"{k} {v['ns_per_robot_step']:.2f} ns" for k, v in kernels.items())
     print(f"passwmr kernels (PASSWMR_KERNEL, t_end = 1 s): {each}; bit-identical: {identical}")
 
-    sweep_t = 1.0
-    sweep = {}
+    # A call also costs a fixed time per robot (validation, building the robots and the result table):
+    # measured apart with one step, and amortized over 2,000 steps in the per-step figures.
+    sweep_t = 2.0
+    sweep, fixed = {}, {}
     for size in (10**3, 10**4, 10**5, 10**6):
         cols = robots(size)
         repeats = min(100, max(3, math.ceil(2e8 / (size * sweep_t / DT))))
         best, _, _ = timed(lambda cols=cols: run_passwmr(cols, sweep_t), repeats)
         sweep[size] = ns_per_step(best, size, sweep_t)
+        one_step, _, _ = timed(lambda cols=cols: run_passwmr(cols, DT), repeats)
+        fixed[size] = one_step / size * 1e6
     spread = max(sweep.values()) / min(sweep.values()) - 1
-    results["sizes"] = {"t_end": sweep_t, "ns_per_robot_step": sweep, "spread": spread}
+    results["sizes"] = {"t_end": sweep_t, "ns_per_robot_step": sweep, "spread": spread,
+                        "fixed_us_per_robot": fixed}  # fmt: skip
     print(
         f"ns per robot-step by robots (t_end = {sweep_t:g} s, threads=None): "
         + ", ".join(f"{s:.0e} {v:.2f}" for s, v in sweep.items())
         + f"; spread (max/min - 1) {spread:.1%}"
     )
+    print("fixed cost of a call per robot (t_end = dt, one step) [us]: "
+          + ", ".join(f"{s:.0e} {v:.2f}" for s, v in fixed.items()))  # fmt: skip
 
     overhead = call_overhead()
     results["overhead_ms"] = {

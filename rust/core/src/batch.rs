@@ -239,24 +239,28 @@ fn batch_len(columns: &[&[f64]]) -> usize {
     columns.iter().map(|c| c.len()).max().unwrap_or(0)
 }
 
-/// The robots start..stop of the columns, built (and validated) in pieces in parallel on the
-/// current rayon pool; an error names the first offending robot in input order.
+/// The robots start..stop of the columns, built (and validated) in pieces in parallel (on a
+/// pool of `threads`, as [`in_pool`]); an error names the first offending robot in input order.
 fn robots_in(
     columns: &[&[f64]],
-    start: usize,
-    stop: usize,
+    (start, stop): (usize, usize),
     settings: &Settings,
+    threads: Option<usize>,
+    cancel: &AtomicBool,
 ) -> Result<Vec<Robot>, Error> {
     // Pieces small enough that each is built in cache.
     const PIECE: usize = 4096;
+    let piece = |a: usize| {
+        let b = (a + PIECE).min(stop);
+        robots_from_columns(&chunk(columns, a, b), settings).map_err(|e| offset(e, a, columns))
+    };
+    if stop - start <= PIECE {
+        return piece(start); // one piece: no pool to wake or build
+    }
     let starts: Vec<usize> = (start..stop).step_by(PIECE).collect();
-    let pieces: Vec<Result<Vec<Robot>, Error>> = starts
-        .par_iter()
-        .map(|&a| {
-            let b = (a + PIECE).min(stop);
-            robots_from_columns(&chunk(columns, a, b), settings).map_err(|e| offset(e, a, columns))
-        })
-        .collect();
+    let pieces: Vec<Result<Vec<Robot>, Error>> = in_pool(threads, cancel, || {
+        Some(starts.par_iter().map(|&a| piece(a)).collect())
+    })?;
     let mut robots = Vec::with_capacity(stop - start);
     for piece in pieces {
         robots.extend(piece?);
@@ -265,11 +269,17 @@ fn robots_in(
 }
 
 /// Check every robot of the columns (see [`robots_from_columns`]) without running any.
-pub fn validate_columns(columns: &[&[f64]], settings: &Settings) -> Result<(), Error> {
+pub fn validate_columns(
+    columns: &[&[f64]],
+    settings: &Settings,
+    threads: Option<usize>,
+) -> Result<(), Error> {
     let n = batch_len(columns);
     settings.validate()?;
+    let cancel = AtomicBool::new(false);
     for start in (0..n).step_by(CHUNK) {
-        robots_in(columns, start, (start + CHUNK).min(n), settings)?;
+        let stop = (start + CHUNK).min(n);
+        robots_in(columns, (start, stop), settings, threads, &cancel)?;
     }
     Ok(())
 }
@@ -285,9 +295,7 @@ pub fn run_columns(
 ) -> Result<BatchOutput, Error> {
     let n = batch_len(columns);
     if n > CHUNK {
-        in_pool(threads, cancel, || {
-            Some(validate_columns(columns, settings))
-        })??;
+        validate_columns(columns, settings, threads)?;
     }
     let mut out = BatchOutput {
         outcomes: Vec::with_capacity(n),
@@ -295,9 +303,7 @@ pub fn run_columns(
     };
     for start in (0..n).step_by(CHUNK) {
         let stop = (start + CHUNK).min(n);
-        let robots = in_pool(threads, cancel, || {
-            Some(robots_in(columns, start, stop, settings))
-        })??;
+        let robots = robots_in(columns, (start, stop), settings, threads, cancel)?;
         for (i, run) in run_batch(&robots, settings, threads, cancel)?
             .into_iter()
             .enumerate()

@@ -60,3 +60,26 @@ fn bad_settings_are_refused() {
     let err = common::robots(&[&[]], &settings).unwrap_err().to_string();
     assert_eq!(err, "t_end = 0.4: t_end/dt rounds to 0 steps");
 }
+
+/// A batch of several chunks is checked whole, in parallel pieces, before any robot runs, and the
+/// error names the first offending robot in input order, whatever the thread count.
+#[test]
+fn the_first_bad_robot_of_a_large_batch_is_named() {
+    use passwmr_core::{COLUMNS, run_columns, validate_columns};
+    use std::sync::atomic::AtomicBool;
+    let n = 70_000; // more than one chunk of 65,536
+    let settings = common::settings(SupervisorKind::Dwell, 1e-3, 1.0);
+    let mut columns: Vec<Vec<f64>> = common::defaults().iter().map(|(_, v)| vec![*v]).collect();
+    let b = COLUMNS.iter().position(|c| *c == "b").unwrap();
+    columns[b] = vec![1.0; n];
+    columns[b][69_000] = -2.0; // in the second chunk
+    columns[b][41_000] = -1.0; // in a later piece of the first
+    let slices: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
+    let cancel = AtomicBool::new(false);
+    for threads in [Some(1), Some(2), None] {
+        let got = validate_columns(&slices, &settings, threads).unwrap_err();
+        assert!(got.to_string().starts_with("b[41000] = -1"), "{got}");
+        let got = run_columns(&slices, &settings, threads, &cancel).unwrap_err();
+        assert!(got.to_string().starts_with("b[41000] = -1"), "{got}");
+    }
+}

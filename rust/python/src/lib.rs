@@ -182,7 +182,7 @@ fn validate(
         threads,
     )?;
     parsed
-        .and_then(|(settings, _)| validate_columns(&slices, &settings))
+        .and_then(|(settings, threads)| validate_columns(&slices, &settings, threads))
         .map_err(|e| to_pyerr(py, e))
 }
 
