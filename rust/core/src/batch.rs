@@ -142,7 +142,7 @@ pub fn run_batch_with(
             reason: "this CPU lacks its instruction set".into(),
         });
     }
-    if threads == Some(1) || robots.len() <= TASK {
+    if threads != Some(0) && (threads == Some(1) || robots.len() <= TASK) {
         // One task, or one thread: on the calling thread, without waking or building a pool
         // (a small call costs tens of microseconds less).
         let runs = kernel.run(robots, settings, cancel);

@@ -105,3 +105,23 @@ fn dwell_supervisor_switches_every_n_d_steps_outside_the_level_set() {
     assert_eq!(steps, (1..=12).map(|j| 250 * j).collect::<Vec<_>>());
     assert_eq!(run.outcome.n_switch, 12);
 }
+
+/// Zero threads is refused for any batch, even one small enough to run on the calling thread.
+#[test]
+fn zero_threads_are_refused_whatever_the_batch_size() {
+    let settings = common::settings(SupervisorKind::Theorem, 1e-3, 0.01);
+    for n in [1, 100] {
+        let robots = random_robots(n, &settings);
+        let got = run_batch(&robots, &settings, Some(0), &AtomicBool::new(false));
+        assert!(
+            matches!(
+                got,
+                Err(Error::InvalidSetting {
+                    name: "threads",
+                    ..
+                })
+            ),
+            "{n} robots"
+        );
+    }
+}
