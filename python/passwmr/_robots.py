@@ -106,6 +106,8 @@ def to_columns(robots, *, compact: bool = False) -> dict[str, np.ndarray]:
 
     With `compact`, a default or a scalar stays an array of one value, which the core reads as
     the value of every robot: a batch of a million robots does not carry 30 constant columns.
+    A caller's contiguous float64 array is passed on as it is (not copied), and a default is a
+    shared read-only array: what receives the columns must not write into them.
     """
     arrays, n = read_table(robots, COLUMNS, REQUIRED)
     columns = {}
@@ -125,9 +127,8 @@ def to_columns(robots, *, compact: bool = False) -> dict[str, np.ndarray]:
 
 
 def _one_value(x: float) -> np.ndarray:
-    array = np.array([x])
-    array.flags.writeable = False
-    return array
+    # over an immutable bytes object: the array cannot be made writeable again
+    return np.frombuffer(np.float64(x).tobytes(), dtype=np.float64)
 
 
 _DEFAULT_ARRAYS = {name: _one_value(value) for name, value in DEFAULTS.items()}

@@ -18,8 +18,8 @@ const TASK: usize = 32;
 /// The instruction sets the batch kernel is compiled for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
-    /// x86-64 baseline (SSE2) or any other architecture: packs of 4. Without FMA in hardware
-    /// its fused multiply-adds are libm calls: the same bits, about 4x slower than unfused.
+    /// x86-64 baseline (SSE2) or any other architecture: packs of 4. On x86-64 its fused
+    /// multiply-adds are calls to the runtime's fma: the same bits, about 4x slower than unfused.
     Baseline,
     /// AVX2 and FMA: packs of 8 robots, two 256-bit registers per quantity.
     Avx2,
@@ -77,10 +77,10 @@ impl Kernel {
         match self {
             Kernel::Baseline => packs::<4>(robots, settings, cancel),
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: `available()` saw the CPU report AVX2 before this kernel could be chosen.
+            // SAFETY: `available()` saw the CPU report AVX2 and FMA before this kernel was chosen.
             Kernel::Avx2 => unsafe { packs_avx2(robots, settings, cancel) },
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above, for AVX-512F.
+            // SAFETY: as above, for AVX-512F and FMA.
             Kernel::Avx512 => unsafe { packs_avx512(robots, settings, cancel) },
             #[cfg(not(target_arch = "x86_64"))]
             _ => packs::<4>(robots, settings, cancel),
@@ -239,8 +239,9 @@ fn batch_len(columns: &[&[f64]]) -> usize {
     columns.iter().map(|c| c.len()).max().unwrap_or(0)
 }
 
-/// The robots start..stop of the columns, built (and validated) in pieces in parallel (on a
-/// pool of `threads`, as [`in_pool`]); an error names the first offending robot in input order.
+/// The robots start..stop of the columns, built (and validated) in pieces of 4,096 in parallel
+/// (on a pool of `threads`, as [`in_pool`]). An error is the first piece's that has one (within
+/// a piece, as [`robots_from_columns`] reports: by column, then robot), whatever the threads.
 fn robots_in(
     columns: &[&[f64]],
     (start, stop): (usize, usize),
@@ -277,6 +278,7 @@ pub fn validate_columns(
     let n = batch_len(columns);
     settings.validate()?;
     let cancel = AtomicBool::new(false);
+    in_pool(threads.filter(|&t| t == 0), &cancel, || Some(()))?; // zero threads refused
     for start in (0..n).step_by(CHUNK) {
         let stop = (start + CHUNK).min(n);
         robots_in(columns, (start, stop), settings, threads, &cancel)?;
@@ -294,6 +296,8 @@ pub fn run_columns(
     cancel: &AtomicBool,
 ) -> Result<BatchOutput, Error> {
     let n = batch_len(columns);
+    settings.validate()?;
+    in_pool(threads.filter(|&t| t == 0), cancel, || Some(()))?; // zero threads refused
     if n > CHUNK {
         validate_columns(columns, settings, threads)?;
     }

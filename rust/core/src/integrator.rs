@@ -5,9 +5,9 @@ use nalgebra::{DVector, SVector};
 use crate::model::{State, THETA};
 use crate::real::{Real, turn};
 
-/// A vector field s' = f(s). The hot path implements it on a struct with an always-inlined
-/// `eval`, not as a closure: a closure is compiled apart, without the SIMD instruction set of
-/// the kernel that calls it.
+/// A vector field s' = f(s). A field on the hot path is a struct with an always-inlined method
+/// (the run's is a [`HeadingField`]), not a closure: a closure is compiled apart, without the
+/// SIMD instruction set of the kernel that calls it.
 pub trait VectorField<T, const N: usize> {
     fn eval(&self, s: &SVector<T, N>) -> SVector<T, N>;
 }

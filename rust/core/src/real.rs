@@ -25,7 +25,7 @@ pub trait Real:
 
     fn splat(value: f64) -> Self;
     fn sin_cos(self) -> (Self, Self);
-    /// (sin z, cos z - 1), exact only for |z| <= pi/4 (see [`turn`]).
+    /// (sin z, cos z - 1), accurate only for |z| <= pi/4 (see [`turn`]).
     fn sin_cosm1_reduced(self) -> (Self, Self);
     fn abs(self) -> Self;
     fn sqrt(self) -> Self;
@@ -255,26 +255,48 @@ mod cephes {
     ];
 }
 
-/// Fused multiply-adds: one rounding per term, and 11 % less time per robot-step on AVX-512.
+/// Fused multiply-adds where FUSED: one rounding per term, and 11 % less time per robot-step in
+/// the AVX-512 kernel. Code compiled for baseline x86-64 would call a software fma per term.
 #[inline(always)]
-fn horner(c: &[f64; 6], zz: f64) -> f64 {
-    c.iter().fold(0.0, |acc, &ci| acc.mul_add(zz, ci))
+fn horner<const FUSED: bool>(c: &[f64; 6], zz: f64) -> f64 {
+    c.iter().fold(0.0, |acc, &ci| {
+        if FUSED {
+            acc.mul_add(zz, ci)
+        } else {
+            acc * zz + ci
+        }
+    })
 }
 
 /// (sin z, cos z - 1) for |z| <= pi/4, by the polynomials alone (no reduction).
 #[inline(always)]
 fn sin_cosm1_reduced(z: f64) -> (f64, f64) {
     let zz = z * z;
-    let sin = z + z * zz * horner(&cephes::SIN, zz);
-    (sin, zz * zz * horner(&cephes::COS, zz) - 0.5 * zz)
+    let sin = z + z * zz * horner::<true>(&cephes::SIN, zz);
+    (sin, zz * zz * horner::<true>(&cephes::COS, zz) - 0.5 * zz)
 }
 
 /// (sin x, cos x), branch-free: Cody-Waite reduction by pi/4 in three parts and the minimax
 /// polynomials of Cephes on [-pi/4, pi/4]. About 1 ulp for |x| < 1e6; NaN in, NaN out, and NaN
 /// for |x| >= 2^50, where the reduction has no digits left (a heading that large has diverged).
-#[allow(clippy::excessive_precision)] // the constants as Cephes publishes them
+/// This is the sin/cos of every robot's run, in every kernel (fused, so the kernels that have
+/// FMA run it natively and bit-identically to the others).
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
+    sin_cos_with::<true>(x)
+}
+
+/// [`sin_cos`] without fused multiply-adds, for scalar code compiled for baseline x86-64 (the
+/// team runs, the sensor's Gaussian draws), where each fused term would be a call: a few ulp
+/// from [`sin_cos`], and the same on every CPU.
+#[inline(always)]
+pub fn sin_cos_unfused(x: f64) -> (f64, f64) {
+    sin_cos_with::<false>(x)
+}
+
+#[allow(clippy::excessive_precision)] // the constants as Cephes publishes them
+#[inline(always)]
+fn sin_cos_with<const FUSED: bool>(x: f64) -> (f64, f64) {
     const FOUR_OVER_PI: f64 = 1.273_239_544_735_162_7;
     const DP1: f64 = 7.853_981_256_484_985_351_56e-1;
     const DP2: f64 = 3.774_894_707_930_798_176_68e-8;
@@ -285,8 +307,8 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let octant = y - 8.0 * floor_small(0.125 * y); // 0, 2, 4 or 6
     let z = ((ax - y * DP1) - y * DP2) - y * DP3; // ax - y pi/4, in [-pi/4, pi/4]
     let zz = z * z;
-    let s = z + z * zz * horner(&cephes::SIN, zz);
-    let c = 1.0 - 0.5 * zz + zz * zz * horner(&cephes::COS, zz);
+    let s = z + z * zz * horner::<FUSED>(&cephes::SIN, zz);
+    let c = 1.0 - 0.5 * zz + zz * zz * horner::<FUSED>(&cephes::COS, zz);
     // ax = z + (octant/2) pi/2: rotate (sin z, cos z) by that many quarter turns.
     let odd = octant == 2.0 || octant == 6.0;
     let (sin_ax, cos_ax) = if odd { (c, s) } else { (s, c) };

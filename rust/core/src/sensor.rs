@@ -2,7 +2,7 @@
 //! robot's noise depends only on its `noise_seed` and the measurement index, never on the
 //! thread, the pack or the order of evaluation.
 
-use crate::real::sin_cos;
+use crate::real::sin_cos_unfused;
 
 /// The SplitMix64 finalizer: a bijective mix of a 64-bit counter.
 pub fn splitmix64(x: u64) -> u64 {
@@ -49,7 +49,7 @@ impl Sensor {
                 .wrapping_add(10u64.wrapping_mul(j))
                 .wrapping_add(2 * c as u64);
             let (u1, u2) = (uniform(i), uniform(i.wrapping_add(1)));
-            let (_, cos) = sin_cos(2.0 * std::f64::consts::PI * u2);
+            let (_, cos) = sin_cos_unfused(2.0 * std::f64::consts::PI * u2);
             self.sigma[c] * (-2.0 * (1.0 - u1).ln()).sqrt() * cos
         })
     }

@@ -32,10 +32,10 @@ where
         let caller = std::thread::current();
         std::thread::scope(|scope| {
             let worker = scope.spawn(|| {
-                let out = work(&cancel);
-                finished.store(true, Ordering::Release);
-                caller.unpark();
-                out
+                // Set on the way out even if `work` panics: the caller would otherwise park
+                // forever, and Ctrl-C could not reach it.
+                let _done = Done(&finished, &caller);
+                work(&cancel)
             });
             let mut signal = Ok(());
             while !finished.load(Ordering::Acquire) {
@@ -53,4 +53,14 @@ where
             signal.map(|()| out)
         })
     })
+}
+
+/// Marks the work finished and wakes the caller when dropped (at return or in a panic).
+struct Done<'a>(&'a AtomicBool, &'a std::thread::Thread);
+
+impl Drop for Done<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+        self.1.unpark();
+    }
 }

@@ -225,7 +225,7 @@ fn simulate<'py>(
     )?
     .map_err(|e| to_pyerr(py, e))?;
     let robots = slices.iter().map(|c| c.len()).max().unwrap_or(0) as u64;
-    let out = detach_interruptible(py, robots * settings.n_steps(), |cancel| {
+    let out = detach_interruptible(py, robots.saturating_mul(settings.n_steps()), |cancel| {
         run_columns(&slices, &settings, threads, cancel)
     })?
     .map_err(|e| to_pyerr(py, e))?;

@@ -145,8 +145,11 @@ fn simulate_team<'py>(
         record_every,
         threads,
     )?;
-    let robot_steps =
-        teams.iter().map(|t| t.members.len() as u64).sum::<u64>() * settings.n_steps();
+    let robot_steps = teams
+        .iter()
+        .map(|t| t.members.len() as u64)
+        .sum::<u64>()
+        .saturating_mul(settings.n_steps());
     let runs = detach_interruptible(py, robot_steps, |cancel| {
         run_teams(&teams, &settings, threads, cancel)
     })?

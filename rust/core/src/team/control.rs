@@ -5,7 +5,7 @@ use nalgebra::{DVector, Vector2};
 
 use crate::control::Gains;
 use crate::model::{Plant, State};
-use crate::real::Real;
+use crate::real::sin_cos_unfused;
 use crate::team::potentials::Potentials;
 
 /// Index of the blocks of a team's state, which is coordinate-major: component c of robot k is
@@ -59,8 +59,8 @@ impl TeamLaw {
         let mut out = DVector::zeros(5 * n);
         for (k, plant) in self.plants.iter().enumerate() {
             let state = State::from([x[k], y[k], theta[k], v[k], w[k]]);
-            // The model's sin/cos, as for single robots.
-            let heading = Real::sin_cos(theta[k]);
+            // The model's sin/cos, unfused: this scalar code is not compiled with FMA.
+            let heading = sin_cos_unfused(theta[k]);
             let ds = plant.derivative_with(&state, self.u(s, k, theta_sigma, heading), heading);
             for (c, value) in ds.iter().enumerate() {
                 out[c * n + k] = *value;
