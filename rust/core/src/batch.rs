@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::params::{Robot, Settings, robots_from_columns};
+use crate::params::{Robot, Settings, batch_len, robots_from_columns};
 use crate::run::{Outcome, RobotRun, Sample, SwitchRecord, run_pack};
 
 /// Robots per rayon task: a few packs, enough to amortize the task, small enough to balance.
@@ -235,10 +235,6 @@ fn offset(error: Error, start: usize, columns: &[&[f64]]) -> Error {
     }
 }
 
-fn batch_len(columns: &[&[f64]]) -> usize {
-    columns.iter().map(|c| c.len()).max().unwrap_or(0)
-}
-
 /// The robots start..stop of the columns, built (and validated) in pieces of 4,096 in parallel
 /// (on a pool of `threads`, as [`in_pool`]). An error is the first piece's that has one (within
 /// a piece, as [`robots_from_columns`] reports: by column, then robot), whatever the threads.
@@ -275,7 +271,7 @@ pub fn validate_columns(
     settings: &Settings,
     threads: Option<usize>,
 ) -> Result<(), Error> {
-    let n = batch_len(columns);
+    let n = batch_len(columns)?;
     settings.validate()?;
     let cancel = AtomicBool::new(false);
     in_pool(threads.filter(|&t| t == 0), &cancel, || Some(()))?; // zero threads refused
@@ -295,7 +291,7 @@ pub fn run_columns(
     threads: Option<usize>,
     cancel: &AtomicBool,
 ) -> Result<BatchOutput, Error> {
-    let n = batch_len(columns);
+    let n = batch_len(columns)?;
     settings.validate()?;
     in_pool(threads.filter(|&t| t == 0), cancel, || Some(()))?; // zero threads refused
     if n > CHUNK {

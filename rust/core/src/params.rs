@@ -242,6 +242,29 @@ const fn same(a: &[u8], b: &[u8]) -> bool {
     true
 }
 
+/// The number of robots n of the columns: every one of [`COLUMNS`] is there, each of n values or
+/// of one (a default or a scalar, which holds for every robot, not copied n times).
+pub fn batch_len(columns: &[&[f64]]) -> Result<usize, Error> {
+    if columns.len() != COLUMNS.len() {
+        return Err(Error::InvalidSetting {
+            name: "columns",
+            value: columns.len().to_string(),
+            reason: format!("expected the {} columns {:?}", COLUMNS.len(), COLUMNS),
+        });
+    }
+    let n = columns.iter().map(|c| c.len()).max().unwrap_or(0);
+    for (name, values) in COLUMNS.iter().zip(columns) {
+        if values.len() != n && values.len() != 1 {
+            return Err(Error::InvalidSetting {
+                name: "columns",
+                value: format!("{name} has {} values", values.len()),
+                reason: format!("every column must have 1 or {n} values"),
+            });
+        }
+    }
+    Ok(n)
+}
+
 /// `at(j)` is a robot's value of column j; `get!(at, "x0")` its value of x0, the column's index
 /// a constant (no name is looked up per robot).
 macro_rules! get {
@@ -254,23 +277,8 @@ macro_rules! get {
 /// The first offending value is reported by column, robot index and value.
 pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Vec<Robot>, Error> {
     settings.validate()?;
-    if columns.len() != COLUMNS.len() {
-        return Err(Error::InvalidSetting {
-            name: "columns",
-            value: columns.len().to_string(),
-            reason: format!("expected the {} columns {:?}", COLUMNS.len(), COLUMNS),
-        });
-    }
-    // A column of one value holds it for every robot (a default or a scalar, not copied n times).
-    let n = columns.iter().map(|c| c.len()).max().unwrap_or(0);
+    let n = batch_len(columns)?;
     for (name, values) in COLUMNS.iter().zip(columns) {
-        if values.len() != n && values.len() != 1 {
-            return Err(Error::InvalidSetting {
-                name: "columns",
-                value: format!("{name} has {} values", values.len()),
-                reason: format!("every column must have 1 or {n} values"),
-            });
-        }
         // the column's rules, looked up once, not at every value
         let nan_allowed = NAN_ALLOWED.contains(name);
         let inf_allowed = *name == "tau_max";

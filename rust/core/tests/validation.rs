@@ -83,3 +83,20 @@ fn the_first_bad_robot_of_a_large_batch_is_named() {
         assert!(got.to_string().starts_with("b[41000] = -1"), "{got}");
     }
 }
+
+/// Columns of unequal lengths are refused by name before any slicing, for runs and checks.
+#[test]
+fn columns_of_unequal_lengths_are_refused() {
+    use passwmr_core::{COLUMNS, run_columns, validate_columns};
+    use std::sync::atomic::AtomicBool;
+    let settings = common::settings(SupervisorKind::Dwell, 1e-3, 1.0);
+    let mut columns: Vec<Vec<f64>> = common::defaults().iter().map(|(_, v)| vec![*v]).collect();
+    columns[0] = vec![0.0; 10];
+    columns[COLUMNS.iter().position(|c| *c == "y0").unwrap()] = vec![0.0; 7];
+    let slices: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
+    let expected = "columns = y0 has 7 values: every column must have 1 or 10 values";
+    let got = validate_columns(&slices, &settings, None).unwrap_err();
+    assert!(got.to_string().starts_with(expected), "{got}");
+    let got = run_columns(&slices, &settings, None, &AtomicBool::new(false)).unwrap_err();
+    assert!(got.to_string().starts_with(expected), "{got}");
+}
