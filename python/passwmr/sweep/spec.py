@@ -258,14 +258,19 @@ class Spec:
         return dumps(data)
 
 
-def parse_file(path: str | Path) -> Spec:
-    """Read and validate a spec file; `sweep.name` defaults to the file's stem."""
+def read_file(path: str | Path) -> tuple[str, str]:
+    """A spec file's text and the default `sweep.name` (the file's stem); an unreadable file is refused."""
     path = Path(path)
     try:
-        text = path.read_text()
+        return path.read_text(), path.stem
     except OSError as exc:
         raise InvalidInputError(f"{path}: cannot read the spec ({exc.strerror})") from None
-    return parse(text, default_name=path.stem)
+
+
+def parse_file(path: str | Path) -> Spec:
+    """Read and validate a spec file; `sweep.name` defaults to the file's stem."""
+    text, name = read_file(path)
+    return parse(text, default_name=name)
 
 
 def parse(text: str, *, default_name: str = "sweep") -> Spec:

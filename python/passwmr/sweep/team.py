@@ -58,7 +58,7 @@ from .dataset import TeamStore, metadata
 from .distributions import Distribution, Entry, Fixed, Grid, parse_entry
 from .progress import Progress
 from .runner import prepare
-from .spec import Spec, dumps, tomllib
+from .spec import Spec, dumps, read_file, tomllib
 from .spec import _refuse_unknown as refuse_unknown
 from .spec import parse as parse_sweep
 
@@ -191,12 +191,8 @@ def is_team_spec(text: str | dict) -> bool:
 
 def parse_file(path: str | Path) -> TeamSpec:
     """Read and validate a team spec file; `sweep.name` defaults to the file's stem."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InvalidInputError(f"{path}: cannot read the spec ({exc.strerror})") from None
-    return parse(text, default_name=path.stem)
+    text, name = read_file(path)
+    return parse(text, default_name=name)
 
 
 def parse(text: str | dict, *, default_name: str = "sweep") -> TeamSpec:

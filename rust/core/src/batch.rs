@@ -142,7 +142,8 @@ pub fn run_batch_with(
             reason: "this CPU lacks its instruction set".into(),
         });
     }
-    if threads != Some(0) && (threads == Some(1) || robots.len() <= TASK) {
+    check_threads(threads)?;
+    if threads == Some(1) || robots.len() <= TASK {
         // One task, or one thread: on the calling thread, without waking or building a pool
         // (a small call costs tens of microseconds less).
         let runs = kernel.run(robots, settings, cancel);
@@ -158,6 +159,18 @@ pub fn run_batch_with(
     in_pool(threads, cancel, work)
 }
 
+/// Zero threads cannot run anything: refused wherever a thread count comes in.
+fn check_threads(threads: Option<usize>) -> Result<(), Error> {
+    if threads == Some(0) {
+        return Err(Error::InvalidSetting {
+            name: "threads",
+            value: "0".into(),
+            reason: "must be >= 1 (or None for all cores)".into(),
+        });
+    }
+    Ok(())
+}
+
 /// Run `work` on rayon's global pool (`threads = None`) or on a pool of its own; a `work` that
 /// returns None, or a cancel flag raised meanwhile, means the run was interrupted.
 pub fn in_pool<T: Send>(
@@ -165,15 +178,9 @@ pub fn in_pool<T: Send>(
     cancel: &AtomicBool,
     work: impl FnOnce() -> Option<T> + Send,
 ) -> Result<T, Error> {
+    check_threads(threads)?;
     let out = match threads {
         None => work(),
-        Some(0) => {
-            return Err(Error::InvalidSetting {
-                name: "threads",
-                value: "0".into(),
-                reason: "must be >= 1 (or None for all cores)".into(),
-            });
-        }
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build()
@@ -274,7 +281,7 @@ pub fn validate_columns(
     let n = batch_len(columns)?;
     settings.validate()?;
     let cancel = AtomicBool::new(false);
-    in_pool(threads.filter(|&t| t == 0), &cancel, || Some(()))?; // zero threads refused
+    check_threads(threads)?;
     for start in (0..n).step_by(CHUNK) {
         let stop = (start + CHUNK).min(n);
         robots_in(columns, (start, stop), settings, threads, &cancel)?;
@@ -293,7 +300,7 @@ pub fn run_columns(
 ) -> Result<BatchOutput, Error> {
     let n = batch_len(columns)?;
     settings.validate()?;
-    in_pool(threads.filter(|&t| t == 0), cancel, || Some(()))?; // zero threads refused
+    check_threads(threads)?;
     if n > CHUNK {
         validate_columns(columns, settings, threads)?;
     }

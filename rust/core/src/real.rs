@@ -114,6 +114,16 @@ impl<const L: usize> Lanes<L> {
         Self::from_fn(|i| f(self.0[i]))
     }
 
+    /// Two quantities of every lane at once (a sine and a cosine, say).
+    #[inline(always)]
+    fn map_pair(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self) {
+        let (mut a, mut b) = ([0.0; L], [0.0; L]);
+        for i in 0..L {
+            (a[i], b[i]) = f(self.0[i]);
+        }
+        (Self(a), Self(b))
+    }
+
     #[inline(always)]
     fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
         Self::from_fn(|i| f(self.0[i], other.0[i]))
@@ -168,19 +178,11 @@ impl<const L: usize> Real for Lanes<L> {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        let (mut sin, mut cos) = ([0.0; L], [0.0; L]);
-        for i in 0..L {
-            (sin[i], cos[i]) = sin_cos(self.0[i]);
-        }
-        (Self(sin), Self(cos))
+        self.map_pair(sin_cos)
     }
     #[inline(always)]
     fn sin_cosm1_reduced(self) -> (Self, Self) {
-        let (mut sin, mut cosm1) = ([0.0; L], [0.0; L]);
-        for i in 0..L {
-            (sin[i], cosm1[i]) = sin_cosm1_reduced(self.0[i]);
-        }
-        (Self(sin), Self(cosm1))
+        self.map_pair(sin_cosm1_reduced)
     }
     #[inline(always)]
     fn all(mask: [bool; L]) -> bool {
