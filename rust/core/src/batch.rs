@@ -143,6 +143,9 @@ pub fn run_batch_with(
         });
     }
     check_threads(threads)?;
+    // No more threads than tasks: more could only idle (threads = 10,000 for 200 robots spent
+    // a minute creating them); results do not depend on the count.
+    let threads = threads.map(|n| n.min(robots.len().div_ceil(TASK)).max(1));
     if threads == Some(1) || robots.len() <= TASK {
         // One task, or one thread: on the calling thread, without waking or building a pool
         // (a small call costs tens of microseconds less).
@@ -262,6 +265,7 @@ fn robots_in(
         return piece(start); // one piece: no pool to wake or build
     }
     let starts: Vec<usize> = (start..stop).step_by(PIECE).collect();
+    let threads = threads.map(|n| n.min(starts.len()));
     let pieces: Vec<Result<Vec<Robot>, Error>> = in_pool(threads, cancel, || {
         Some(starts.par_iter().map(|&a| piece(a)).collect())
     })?;

@@ -17,6 +17,8 @@ pub mod real;
 pub mod run;
 pub mod sensor;
 pub mod sphere_world;
+pub mod stability;
+pub mod subnormal;
 pub mod supervisor;
 pub mod team;
 

@@ -10,6 +10,7 @@ use crate::potential::Potential;
 use crate::potential::Quadratic;
 use crate::sensor::Sensor;
 use crate::sphere_world::{SphereWorld, World};
+use crate::stability::check_step;
 use crate::supervisor::{Supervisor, SupervisorKind};
 
 /// The input columns, in the order the binding passes them: the paper's, then the robustness
@@ -388,6 +389,7 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
             if let Some(world) = &settings.world {
                 in_free_space(world, &robot, i)?;
             }
+            check_step(&robot, settings.controller, settings.dt, i)?;
             Ok(robot)
         })
         .collect()

@@ -16,6 +16,7 @@ use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
 use crate::real::{Lanes, Real, sin_cos};
 use crate::sphere_world::SphereWorld;
+use crate::subnormal::flush_subnormals;
 use crate::supervisor::{Decision, PackSupervisor};
 
 /// How often, in steps, a run looks at the cancel flag.
@@ -163,6 +164,7 @@ pub fn run_pack<const L: usize>(
     let k_v = gather(robots, |r| r.potential.k_v);
     let x_d = gather(robots, |r| r.potential.x_d);
     let y_d = gather(robots, |r| r.potential.y_d);
+    let _flush = flush_subnormals();
     match &settings.world {
         None => run_pack_in::<L, _>(Quadratic { k_v, x_d, y_d }, robots, settings, cancel),
         Some(world) => {

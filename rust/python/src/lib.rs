@@ -16,7 +16,7 @@ use passwmr_core::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use errors::to_pyerr;
+use errors::{refused, to_pyerr};
 use interrupt::detach_interruptible;
 
 /// Set in a forked child: rayon's global pool did not survive the fork, so runs there build
@@ -82,7 +82,7 @@ fn parse_world(world: &Bound<'_, PyDict>) -> PyResult<World> {
     let get = |key: &str| {
         world
             .get_item(key)?
-            .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(format!("world: {key:?} missing")))
+            .ok_or_else(|| refused(world.py(), "world", key.to_string(), "this key is missing"))
     };
     let obstacles: Vec<(f64, f64, f64)> = get("obstacles")?.extract()?;
     Ok(World {
@@ -102,7 +102,12 @@ fn extract_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonly
         .iter()
         .map(|name| {
             let item = columns.get_item(name)?.ok_or_else(|| {
-                pyo3::exceptions::PyKeyError::new_err(format!("column {name:?} missing"))
+                refused(
+                    columns.py(),
+                    name,
+                    String::new(),
+                    "this input column is missing",
+                )
             })?;
             item.extract::<PyReadonlyArray1<'py, f64>>()
         })
@@ -329,8 +334,15 @@ fn cm_bound<'py>(
     let arrays = [&k_v, &theta1, &theta2, &delta_o, &delta_m].map(|a| a.as_array());
     let n = arrays[0].len();
     if arrays.iter().any(|a| a.len() != n) {
-        return Err(pyo3::exceptions::PyValueError::new_err(
-            "cm_bound: the arrays must have one length",
+        let lengths = arrays
+            .iter()
+            .map(|a| a.len().to_string())
+            .collect::<Vec<_>>();
+        return Err(refused(
+            py,
+            "cm_bound",
+            lengths.join(", "),
+            "k_v, theta1, theta2, delta_o and delta_m must have one length",
         ));
     }
     let out: Vec<f64> = (0..n)

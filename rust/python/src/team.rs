@@ -9,7 +9,7 @@ use passwmr_core::team::{Graph, TEAM_COLUMNS, Team, TeamRun, run_teams, teams_fr
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::to_pyerr;
+use crate::errors::{refused, to_pyerr};
 use crate::interrupt::detach_interruptible;
 use crate::parse_settings;
 
@@ -36,7 +36,12 @@ fn extract_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonly
         .iter()
         .map(|name| {
             let item = columns.get_item(name)?.ok_or_else(|| {
-                pyo3::exceptions::PyKeyError::new_err(format!("column {name:?} missing"))
+                refused(
+                    columns.py(),
+                    name,
+                    String::new(),
+                    "this input column is missing",
+                )
             })?;
             item.extract::<PyReadonlyArray1<'py, f64>>()
         })

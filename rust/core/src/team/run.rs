@@ -124,8 +124,14 @@ pub struct TeamRun {
     pub trajectory: Vec<TeamSample>,
 }
 
-/// Run one team over [0, t_end]; None if `cancel` was raised meanwhile.
+/// Run one team over [0, t_end]; None if `cancel` was raised meanwhile. Subnormals are flushed
+/// to zero, as in the robots' runs.
 pub fn run_team(team: &Team, settings: &Settings, cancel: &AtomicBool) -> Option<TeamRun> {
+    let _flush = crate::subnormal::flush_subnormals();
+    run_team_in(team, settings, cancel)
+}
+
+fn run_team_in(team: &Team, settings: &Settings, cancel: &AtomicBool) -> Option<TeamRun> {
     let law = team.law(settings.decouple);
     let supervisor = team.supervisor(settings.supervisor, settings.dt);
     let level = supervisor.level;
