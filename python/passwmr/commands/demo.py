@@ -10,10 +10,17 @@ from .._simulate import simulate
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("demo", help="simulate a few hundred random robots and print a summary")
+    p = subparsers.add_parser(
+        "demo",
+        help="simulate a few hundred random robots and print a summary",
+        description="Simulate random robots (start 0.5-3 m from the goal, random heading, b in [0.5, 5], "
+        "theta2 in [0.3, 1.5] rad, tau_d in {0.5, 1, 2} s, dt = 1e-3 s) under the theorem and the dwell "
+        "supervisors, and print per supervisor the share that entered the level set, the switch counts, "
+        "the entry time and Theorem 1's claims, with the time each run took.",
+    )
     p.add_argument("--robots", type=int, default=400, help="number of robots (default 400)")
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--t-end", type=float, default=30.0)
+    p.add_argument("--seed", type=int, default=1, help="seed of the random robots (default 1)")
+    p.add_argument("--t-end", type=float, default=30.0, help="horizon t_end [s] (default 30)")
     p.set_defaults(run=run)
 
 

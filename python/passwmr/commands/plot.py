@@ -4,9 +4,15 @@ from __future__ import annotations
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("plot", help="draw the figures of a sweep dataset (PNG)")
-    p.add_argument("dir", metavar="DIR", help="a directory written by passwmr sweep")
-    p.add_argument("--out", required=True, metavar="FIGDIR", help="where to write the PNGs")
+    p = subparsers.add_parser(
+        "plot",
+        help="draw the figures of a sweep dataset (PNG)",
+        description="Write the figures of a sweep dataset as PNG files into FIGDIR and print their paths: "
+        "for a robot sweep a heatmap over two swept columns, the ratio of (13) against c_m, and "
+        "histograms of n_switch and t_enter; for a team sweep, its figures by team size.",
+    )
+    p.add_argument("dir", metavar="DIR", help="a directory written by passwmr sweep (or passwmr.sweep.run)")
+    p.add_argument("--out", required=True, metavar="FIGDIR", help="where to write the PNGs (created)")
     p.add_argument(
         "--heatmap", nargs=2, metavar=("X", "Y"), default=None,
         help="the two swept columns of the heatmap (default: [plot] heatmap of the spec)",

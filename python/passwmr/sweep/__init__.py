@@ -1,9 +1,22 @@
 """Monte Carlo sweeps: a TOML spec, a resumable chunked run, a parquet dataset, summaries, plots.
 
+From a notebook or a script::
+
+    import passwmr
+    data = passwmr.sweep.run("sweeps/default.toml", "runs/default")   # a progress bar; resumable
+    data.robots                     # one row per robot (the data dictionary lists every column)
+    from passwmr.sweep.summarize import summarize
+    print(summarize(data))      # what `passwmr summarize runs/default` prints
+
+    spec = passwmr.sweep.Spec.from_dict({"sweep": {"samples": 64}, "initial": {...}, ...})
+    data = passwmr.sweep.run(spec, "runs/mine", progress=False)
+
+The modules, for developers:
+
     spec.py, distributions.py   the spec: parsing, validation, canonical TOML
     sampling.py                 which robot gets which values (a function of (seed, robot id))
     bounds.py                   Theorem 1's hypotheses and claims per robot
-    runner.py, progress.py      chunks, resume, the progress line
+    runner.py, progress.py      chunks, resume, the progress line of the command line
     distributed.py              the same chunks as Dask tasks (`passwmr sweep --dask`)
     team.py                     sweeps of teams (a spec with a [team] table, Sec. V)
     dataset.py                  the files on disk and `load`
@@ -16,26 +29,198 @@ matplotlib load only when a sweep is touched).
 from __future__ import annotations
 
 import importlib
+import sys
+from collections.abc import Mapping
+from pathlib import Path
 
 _LAZY = {
     "Dataset": "dataset",
+    "TeamDataset": "dataset",
     "Spec": "spec",
+    "TeamSpec": "team",
     "parse": "spec",
     "parse_file": "spec",
-    "run": "runner",
 }
 
-__all__ = ["Dataset", "Spec", "load", "parse", "parse_file", "run"]
+__all__ = [
+    "Dataset", "Spec", "TeamDataset", "TeamSpec", "from_dict", "from_file", "load", "parse", "parse_file",
+    "run",
+]  # fmt: skip
 
 
 def load(root):
-    """Read the sweep in directory `root`: `.robots`, `.switches` (DataFrames) and `.spec`."""
+    """Read the sweep in directory `root`.
+
+    Parameters
+    ----------
+    root : str or Path
+        A directory written by ``passwmr sweep`` or ``passwmr.sweep.run``. A sweep still running
+        (or interrupted) is read over its finished chunks; ``.complete`` says whether it is whole.
+
+    Returns
+    -------
+    Dataset or TeamDataset
+        A robot sweep: ``.robots`` (one row per robot, by robot id), ``.switches`` (the switch log
+        of every robot, up to ``sweep.log_switches`` each), ``.spec``, ``.run`` (versions, seed,
+        start time) and ``.rerun(robot)``. A team sweep: ``.teams`` instead of ``.robots``.
+
+    Raises
+    ------
+    passwmr.InvalidInputError
+        `root` holds no sweep (no sweep.toml), or no chunk has finished yet.
+    """
     from .dataset import load as _load
 
     return _load(root)
 
 
+def from_file(path):
+    """Read and validate a spec file (TOML): a Spec, or a TeamSpec if it has a [team] table.
+
+    `sweep.name` defaults to the file's stem. Every refusal names its key (docs: "Sweeps").
+    """
+    from . import spec, team
+
+    text, name = spec.read_file(path)
+    if team.is_team_spec(text):
+        return team.parse(text, default_name=name)
+    return spec.parse(text, default_name=name)
+
+
+def from_dict(data: Mapping, *, name: str = "sweep"):
+    """Validate a spec given as nested dictionaries, the tables of the TOML file
+    (``{"sweep": {...}, "params": {...}, "initial": {...}}``): a Spec, or a TeamSpec with a "team" table.
+
+    `name` is used when ``data["sweep"]`` has no name.
+    """
+    from . import spec, team
+
+    data = {k: dict(v) if isinstance(v, Mapping) else v for k, v in data.items()}
+    if team.is_team_spec(data):
+        return team.parse(data, default_name=name)
+    return spec.parse(data, default_name=name)
+
+
+def run(spec_or_path, out, *, progress: bool = True, threads: int | None = None, dask=None,
+        chunk: int | None = None):  # fmt: skip
+    """Run (or finish) a sweep into directory `out` and return it read back, as `load(out)` does.
+
+    Parameters
+    ----------
+    spec_or_path : str, Path, Spec, TeamSpec or mapping
+        A spec file (TOML), a parsed spec (``Spec.from_file``, ``Spec.from_dict``) or the spec's
+        tables as dictionaries.
+    out : str or Path
+        The dataset directory. Rerun with the same spec to finish an interrupted sweep; a directory
+        holding another sweep is refused, naming the keys that differ.
+    progress : bool, default True
+        Show a progress bar (tqdm's auto mode: a widget in a notebook where ipywidgets is
+        installed, a text bar on stderr elsewhere); with Dask, the command line's progress line.
+    threads : int or None, default None
+        Threads of the core; None uses every core (with `dask`: per task, default 1). The dataset
+        does not depend on it.
+    dask : str, distributed.Client or None, default None
+        Run the chunks as Dask tasks: "local:N" (a LocalCluster of N worker processes), a
+        scheduler address, a scheduler file, or a Client (needs ``pip install "passwmr[dask]"``;
+        robot sweeps only). The dataset is the same as without.
+    chunk : int or None
+        Robots per chunk (default 1024), teams for a team sweep (64): the unit of resume and of
+        writing. The dataset does not depend on it.
+
+    Returns
+    -------
+    Dataset or TeamDataset
+        The same object as ``passwmr.load(out)``.
+    """
+    from ..errors import InvalidInputError
+    from . import team
+
+    parsed = _spec(spec_or_path)
+    if isinstance(parsed, team.TeamSpec):
+        if dask is not None:
+            raise InvalidInputError(f"dask = {dask!r}: team sweeps run on this machine only; pass dask=None")
+        _run_teams(parsed, out, chunk=64 if chunk is None else chunk, threads=threads, progress=progress)
+    elif dask is not None:
+        from . import distributed
+
+        distributed.run(parsed, out, dask, chunk=1024 if chunk is None else chunk,
+                        threads=1 if threads is None else threads, progress=progress)  # fmt: skip
+    else:
+        _run_robots(parsed, out, chunk=1024 if chunk is None else chunk, threads=threads, progress=progress)
+    return load(out)
+
+
+def _spec(value):
+    from ..errors import InvalidInputError
+    from . import spec, team
+
+    if isinstance(value, spec.Spec | team.TeamSpec):
+        return value
+    if isinstance(value, str | Path):
+        return from_file(value)
+    if isinstance(value, Mapping):
+        return from_dict(value)
+    raise InvalidInputError(
+        f"spec_or_path = {type(value).__name__}: expected a spec file, a Spec or a mapping of its tables"
+    )
+
+
+def _bar(total: int, done: int, label: str):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, initial=done, desc=label, unit="robot", file=sys.stderr)
+
+
+def _run_robots(spec, out, *, chunk: int, threads: int | None, progress: bool) -> None:
+    """runner.run with a tqdm bar: the same plan, chunks and writer."""
+    from . import runner, sampling
+
+    ready = runner.plan(spec, out, chunk=chunk, threads=threads)
+    design = sampling.Design(spec)
+    chunks = ((a, b, *runner.simulate_chunk(spec, a, b, design, threads=threads)) for a, b in ready.todo)
+    if not progress:
+        runner.write(ready, chunks, progress=False)
+        return
+    with _bar(spec.n_robots, ready.done, spec.name) as bar:
+        runner.write(ready, _counted(chunks, bar), progress=False)
+
+
+def _counted(chunks, bar):
+    for item in chunks:
+        yield item
+        bar.update(item[1] - item[0])
+
+
+def _run_teams(spec, out, *, chunk: int, threads: int | None, progress: bool) -> None:
+    """team.run with a tqdm bar counting robots: the same plan, chunks and writer."""
+    from . import sampling, team
+
+    ready = team.plan(spec, out, chunk=chunk, threads=threads)
+    design = sampling.Design(spec.design)
+    total = int(ready.sizes.sum())
+    done = total - sum(ready.robots(a, b) for a, b in ready.todo)
+    bar = _bar(total, done, spec.name) if progress else None
+    try:
+        for a, b in ready.todo:
+            frame, switches = team.simulate_chunk(spec, a, b, design, threads=threads)
+            ready.store.write(a, b, frame, switches, ready.meta)
+            if bar is not None:
+                bar.update(ready.robots(a, b))
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _constructors(cls):
+    """Spec.from_file and Spec.from_dict (thin constructors over the parsers of spec.py and team.py)."""
+    if not hasattr(cls, "from_file"):
+        cls.from_file = staticmethod(from_file)
+        cls.from_dict = staticmethod(from_dict)
+    return cls
+
+
 def __getattr__(name: str):
     if name in _LAZY:
-        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        return _constructors(value) if name in ("Spec", "TeamSpec") else value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,5 +1,5 @@
 """Ready-made team batches. `fig6()` is the paper's Fig. 6: four robots coordinated by (16) and
-the centralized supervisor, run by `simulate_team(p.robots, **p.settings)`."""
+the centralized supervisor, run by `p.run()` (that is, `simulate_team(p.robots, **p.settings)`)."""
 
 from __future__ import annotations
 
@@ -21,6 +21,17 @@ class TeamPreset:
     description: str
     robots: pd.DataFrame
     settings: dict = field(default_factory=dict)
+
+    def run(self, *, reference: bool = False, **overrides):
+        """Simulate the team (settings updated by `overrides`, e.g. t_end=10.0); a TeamResult.
+
+        reference=True uses passwmr.team.reference.simulate_team (pure numpy) instead of the core.
+        """
+        if reference:
+            from .reference import simulate_team
+        else:
+            from ._simulate import simulate_team
+        return simulate_team(self.robots, **{**self.settings, **overrides})
 
 
 def fig6() -> TeamPreset:

@@ -1,0 +1,147 @@
+"""The full help() text of the public functions defined in modules whose owners keep them short.
+
+`passwmr/__init__.py` sets these as the functions' `__doc__`, so `help(passwmr.simulate)` and the
+documentation site (which inspects the live objects) give every argument with its unit and default.
+The contract behind them is docs/semantics.md (on the documentation site: "Semantics").
+"""
+
+from __future__ import annotations
+
+SIMULATE = """Integrate many robots under the control law (6) and a switching supervisor, in parallel.
+
+Each robot is integrated alone (fixed-step RK4, the interpreter released), so the results do not
+depend on `threads` or on the other robots of the batch.
+
+Parameters
+----------
+robots : DataFrame or mapping
+    One row per robot: a pandas DataFrame, or a mapping of column name to a scalar or a 1-D array
+    (scalars broadcast to the common length). Required: ``x0``, ``y0`` [m], ``theta0`` [rad].
+    Every other column of ``passwmr.COLUMNS`` is optional with the default in
+    ``passwmr.DEFAULTS``: v0 [m/s] = 0, w0 [rad/s] = 0, sigma0 = 1 (1 or 2), m [kg] = 1,
+    inertia [kg m^2] = 1, d [m] = 0, b [N s/m] = 1, k_v [N/m] = 1, b_w [N m s/rad] = 1,
+    k_w [N m/rad] = 1, theta1 [rad] = 0, theta2 [rad] = pi/2, delta_o [sqrt(J)] = 0.1,
+    delta_m [m] = 0.01, tau_d [s] = 0 (the dwell time), c_m [m/sqrt(J)] = NaN (NaN: use
+    the bound (15), ``passwmr.cm_bound``), x_d, y_d [m] = 0 (the goal); and the robustness options,
+    each off by default (m_hat, inertia_hat, d_hat = NaN; tau_max = inf [N m]; noise_x ... noise_w
+    = 0; noise_seed = 0; t_c [s] = 0; the baseline's k_rho, k_alpha, k_beta, k_inner).
+    The data dictionary on the documentation site lists every column.
+dt : float, default 1e-3
+    RK4 step [s]. The run has ``floor(t_end/dt + 0.5)`` steps; t_k = k dt.
+t_end : float, default 30.0
+    Horizon [s]. ``t_enter``, ``n_switch`` and the claims are measured up to t_end: a robot not
+    yet in the level set at t_end is censored, not a counter-example to Theorem 1 (whose limit is
+    t -> inf).
+supervisor : {"theorem", "dwell"}, default "theorem"
+    "theorem": switch when conditions 1)-3) of Theorem 1 hold and tau_d has passed since the last
+    switch; refuses a robot whose bound (15) is not > 0 unless ``c_m`` is given. "dwell": switch
+    on condition 3) and the dwell alone, as in the paper's simulations. Under "dwell" a tau_d
+    below one step switches at every step.
+decouple : bool, default True
+    Whether (6) cancels the Coriolis terms (its m d w^2 and m d w v terms). False runs the
+    coupled loop outside Theorem 1 (which assumes decoupled (8)-(9)); it changes nothing where d = 0.
+log_switches : int, default 64
+    How many switches to keep per robot in ``Result.switches`` (the first ones). Counts
+    (``n_switch``) and claims always use every switch; 0 keeps no log.
+record_every : int or None, default None
+    Keep the state every N steps (and at t_0) in ``Result.trajectory``; None keeps no trajectory
+    (the memory of a large batch is the summary only). N = 1 keeps every step.
+threads : int or None, default None
+    Worker threads of the core; None uses every core. The numbers do not depend on it; 0 is refused.
+controller : {"switching", "polar"}, default "switching"
+    "polar" runs the baseline instead (a polar posture law of Aicardi et al. with an inner
+    velocity loop, gains k_rho, k_alpha, k_beta, k_inner), with no supervisor.
+world : passwmr.SphereWorld or None, default None
+    Circular obstacles: the potential becomes Rimon and Koditschek's navigation function and a
+    robot that leaves the free space ends with status "collided". The theorem supervisor then
+    needs ``c_m`` given.
+
+Returns
+-------
+passwmr.Result
+    ``summary`` (one row per robot, in input order: the inputs, the final state, n_switch,
+    n_switch_inside, t_enter [s] (NaN: not in the level set at t_end), c_m and kappa_max as used,
+    phi_decreasing, premise_all, ratio_min, effort, status), ``switches`` (the switch log) and
+    ``trajectory`` (with record_every).
+
+Raises
+------
+passwmr.InvalidInputError
+    A value the model refuses, named with its column, robot and value: ``b[17] = -1: must be > 0``.
+
+Examples
+--------
+>>> import passwmr
+>>> r = passwmr.simulate({"x0": [1.0, -1.0], "y0": 0.5, "theta0": 0.0, "b": 2.0}, t_end=5.0)
+>>> r.summary["status"].tolist()
+['ok', 'ok']
+"""
+
+SIMULATE_TEAM = """Integrate many teams under the coordination control (16) and a centralized supervisor.
+
+Teams run in parallel, each alone, so the results do not depend on `threads` or on the batch.
+
+Parameters
+----------
+robots : DataFrame or mapping
+    A long table, one row per robot: ``team`` (integer id), ``robot`` (0..n-1, the place in the
+    chain; default: the input order within the team), the per-robot columns x0, y0 [m],
+    theta0 [rad], v0 [m/s], w0 [rad/s], m [kg], inertia [kg m^2], d [m], and the team-level columns
+    of ``passwmr.team.TEAM_DEFAULTS`` (gains b, k_v, b_w, k_w, k_theta; theta1, theta2 [rad];
+    delta_o [sqrt(J)], delta_m [m], tau_d [s], c_m, sigma0), which must hold one value per team.
+    A team needs n >= 2 robots.
+graph : {"chain", "complete"}, default "chain"
+    The coupling of both potentials phi_bar_v and phi_bar_w: springs between consecutive robots
+    ("chain") or between every pair ("complete").
+dt : float, default 1e-3
+    RK4 step [s].
+t_end : float, default 30.0
+    Horizon [s]; a team not in the level set at t_end is censored, not a counter-example.
+supervisor : {"theorem", "dwell"}, default "theorem"
+    As for ``passwmr.simulate``, with the conditions carried to p_e space (docs: "Teams").
+decouple : bool, default True
+    Whether (16) cancels the Coriolis terms.
+log_switches : int, default 64
+    Switches kept per team in ``TeamResult.switches``.
+record_every : int or None, default None
+    Keep every N-th state (and t_0) in ``trajectory`` (per robot) and ``team_trajectory``
+    (per team); None keeps neither.
+threads : int or None, default None
+    Worker threads of the core; None uses every core; the numbers do not depend on it.
+
+Returns
+-------
+passwmr.TeamResult
+    ``summary`` (one row per team), ``robots`` (final states), ``switches``, and with
+    record_every the two trajectories.
+"""
+
+CM_BOUND = """The bound (15) on c_m for the quadratic potential: alpha [sin(psi_o - dpsi) - sin(dpsi)].
+
+Arguments broadcast like numpy's; a scalar comes back for scalar input.
+
+Parameters
+----------
+k_v : float or array
+    Stiffness of phi_v = k_v/2 |p - p_d|^2 [N/m]; alpha = sqrt(2/k_v) [m/sqrt(J)].
+theta1, theta2 : float or array
+    The angles of the two submanifolds M_1, M_2 [rad]; psi_o is the acute angle between them.
+delta_o : float or array
+    The performance bound [sqrt(J)]: the level set L = {phi_v <= delta_o^2} is the disc of radius
+    alpha delta_o [m].
+delta_m : float or array
+    Half-width of the strip about M_sigma in which a switch may happen [m]; dpsi = asin(delta_m /
+    (alpha delta_o)).
+
+Returns
+-------
+float or ndarray
+    The bound [m/sqrt(J)]; NaN where delta_m > alpha delta_o (the strip is wider than the level set). A robot
+    under the "theorem" supervisor with no ``c_m`` given needs this > 0.
+
+Examples
+--------
+>>> import math, passwmr
+>>> round(passwmr.cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.01), 4)
+1.3107
+"""
