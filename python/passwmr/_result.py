@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
+from . import _display
 from ._frame import frame
 
 SUMMARY_OUTPUTS = (
@@ -23,11 +24,27 @@ TRAJECTORY_COLUMNS = (
 
 @dataclass(frozen=True)
 class Result:
-    """What `simulate` reports; see docs/semantics.md for every column."""
+    """What `simulate` reports (the data dictionary and "Semantics" define every column).
+
+    - `summary`: one row per robot, in input order: the inputs, then SUMMARY_OUTPUTS (the final
+      state, n_switch, t_enter [s], c_m and kappa_max as used, the claims, effort, status).
+    - `switches`: the first `log_switches` switches of each robot (SWITCH_COLUMNS).
+    - `trajectory`: with `record_every = N`, the states at t_0 and every N-th step
+      (TRAJECTORY_COLUMNS); None otherwise.
+
+    In a notebook a Result shows a card (counts, status, claims at a glance); `passwmr.plot` draws
+    a robot's path and time series, and quantile bands over the robots.
+    """
 
     summary: pd.DataFrame
     switches: pd.DataFrame
     trajectory: pd.DataFrame | None = None
+
+    def __repr__(self) -> str:
+        return _display.text(self, "Result", "robots")
+
+    def _repr_html_(self) -> str:
+        return _display.card(self, "Result", "robots")
 
 
 def build(inputs: dict, outputs: dict, switches: dict, trajectory: dict | None, *,

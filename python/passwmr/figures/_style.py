@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 
 import matplotlib as mpl
 
-mpl.use("Agg")  # files only: no display is ever needed
+# The command line writes files only: Agg, unless a backend was chosen (MPLBACKEND, which ipykernel
+# sets to its inline backend) or IPython runs, where figures must keep showing inline.
+if "MPLBACKEND" not in os.environ and "IPython" not in sys.modules:
+    mpl.use("Agg")
 
 import matplotlib.pyplot as plt
 

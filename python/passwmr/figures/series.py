@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import math
 
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from . import _style
 
@@ -26,7 +26,8 @@ def _mark_times(axes, switches, t_enter):
 
 def plot_series(traj, switches, robot, *, t_enter, kappa_max=None, title=None, rotating=False):
     """A 4-row figure sharing the time axis; `switches` may be empty (the rotating design)."""
-    fig, axes = plt.subplots(4, 1, figsize=(6.4, 6.6), sharex=True, height_ratios=[1.1, 1.2, 1.0, 0.7])
+    fig = Figure(figsize=(6.4, 6.6))  # not pyplot's: a notebook shows the returned figure once
+    axes = fig.subplots(4, 1, sharex=True, height_ratios=[1.1, 1.2, 1.0, 0.7])
     t = traj["t"].to_numpy()
     delta_o2 = robot["delta_o"] ** 2
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from .. import _display
 from ._columns import ROBOT_COLUMNS, TEAM_LEVEL
 
 SUMMARY_OUTPUTS = (
@@ -44,6 +45,12 @@ class TeamResult:
     switches: pd.DataFrame
     trajectory: pd.DataFrame | None = None
     team_trajectory: pd.DataFrame | None = None
+
+    def __repr__(self) -> str:
+        return _display.text(self, "TeamResult", "teams")
+
+    def _repr_html_(self) -> str:
+        return _display.card(self, "TeamResult", "teams")
 
 
 def build(inputs: dict, summary: dict, robots: dict, switches: dict, trajectory: dict | None,
