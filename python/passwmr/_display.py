@@ -59,8 +59,9 @@ def text(result, kind: str, noun: str) -> str:
 
 def card(result, kind: str, noun: str) -> str:
     """The HTML of a notebook's display: the facts, the tables' sizes, and the summary's first rows."""
+    cell = "style='text-align:left'"
     rows = "".join(
-        f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>{html.escape(v)}</td></tr>"
+        f"<tr><th {cell}>{html.escape(k)}</th><td {cell}>{html.escape(v)}</td></tr>"
         for k, v in facts(result.summary, noun) + [(name, _shape(f)) for name, f in _tables(result)]
     )
     head = result.summary.head(_HEAD).to_html(max_cols=14, border=0)

@@ -99,10 +99,13 @@ def path(result, robot: int = 0, *, inset: bool | None = None, title: str | None
         plane.finish(ax, limits, title=title or _title(row, robot, switches))
         targets = [(ax, True)]
         box = (gx - 2.5 * radius, gx + 2.5 * radius, gy - 2.5 * radius, gy + 2.5 * radius)
-        if (far if inset is None else inset):
-            targets.append((plane.zoom(ax, box, bounds=_emptiest_corner(x[finite], y[finite], limits)), False))
+        if (far and inset is None) or inset:
+            corner = _emptiest_corner(x[finite], y[finite], limits)
+            targets.append((plane.zoom(ax, box, bounds=corner), False))
         fig.canvas.draw()  # final limits, so that the switch numbers can be spaced in points
-        inside = (lambda px, py: box[0] <= px <= box[1] and box[2] <= py <= box[3]) if len(targets) > 1 else None
+        inside = None
+        if len(targets) > 1:
+            inside = lambda px, py: box[0] <= px <= box[1] and box[2] <= py <= box[3]  # noqa: E731
         for target, main in targets:
             plane.draw_submanifolds(target, row, labels=main)
             plane.draw_level_set(target, row, label=main)
@@ -126,7 +129,8 @@ def _emptiest_corner(x, y, limits, size: float = 0.37) -> tuple[float, float, fl
     fx = (x - limits[0]) / (limits[1] - limits[0])
     fy = (y - limits[2]) / (limits[3] - limits[2])
     corners = [(a, b) for b in (0.04, 1 - size - 0.04) for a in (1 - size - 0.03, 0.03)]
-    counts = [np.count_nonzero((fx >= a) & (fx <= a + size) & (fy >= b) & (fy <= b + size)) for a, b in corners]
+    counts = [np.count_nonzero((fx >= a) & (fx <= a + size) & (fy >= b) & (fy <= b + size))
+              for a, b in corners]  # fmt: skip
     a, b = corners[int(np.argmin(counts))]
     return (a, b, size, size)
 
@@ -152,8 +156,9 @@ def series(result, robot: int = 0, *, title: str | None = None) -> Figure:
             return series_figure(result, robot)
     row, traj, switches = _robot(result, robot, "passwmr.plot.series")
     with _style.style():
+        title = title or _title(row, robot, switches)
         return plot_series(traj, switches, row, t_enter=row["t_enter"], kappa_max=row.get("kappa_max"),
-                           title=title or _title(row, robot, switches), rotating="theta_ref" in traj)  # fmt: skip
+                           title=title, rotating="theta_ref" in traj)  # fmt: skip
 
 
 def quantiles(result, column: str = "phi", *, q=QUANTILES, robots=None, log: bool | None = None,
@@ -183,7 +188,7 @@ def quantiles(result, column: str = "phi", *, q=QUANTILES, robots=None, log: boo
     team = _is_team(result)
     traj = result.team_trajectory if team else _trajectory(result, "passwmr.plot.quantiles")
     if traj is None:
-        raise InvalidInputError("passwmr.plot.quantiles: the result has no trajectory; run it with record_every=N")
+        raise InvalidInputError("passwmr.plot.quantiles: no team_trajectory; run it with record_every=N")
     who = "team" if team else "robot"
     if robots is not None:
         traj = traj[np.isin(traj[who].to_numpy(), np.asarray(robots))]
