@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
+from matplotlib.lines import Line2D
+from matplotlib.patches import ConnectionPatch, Rectangle
 
 from ..figures._style import ENTER, LEVEL, SWITCH, style
 from . import presets
@@ -66,22 +67,44 @@ def paths_figure(result: TeamResult, team: int | None = None) -> Figure:
     whole.set_aspect("equal", adjustable="datalim")
     whole.set_xlabel(r"$x$ [m]")
     whole.set_ylabel(r"$y$ [m]")
-    whole.set_title(f"Paths of the {len(robots)} robots: \u25cb start, \u00d7 switch, \u25cf end")
-    whole.legend(loc="best", fontsize=9)
+    whole.set_title(f"Paths of the {len(robots)} robots")
     whole.grid(alpha=0.3)
     tx, ty = np.concatenate([a for a, _ in tails]), np.concatenate([b for _, b in tails])
     cx, cy = (tx.min() + tx.max()) / 2, (ty.min() + ty.max()) / 2
     half = 0.6 * max(np.ptp(tx), np.ptp(ty), 2.5 * span) + 0.005
     close.set_xlim(cx - half, cx + half)
     close.set_ylim(cy - half, cy + half)
-    zoom = 3 * half
-    whole.add_patch(Rectangle((cx - zoom, cy - zoom), 2 * zoom, 2 * zoom, fill=False, ec="0.3", lw=0.8))
-    whole.annotate("close-up", (cx + zoom, cy + zoom), xytext=(6, 6), textcoords="offset points", fontsize=8)
     close.set_aspect("equal")
     close.set_xlabel(r"$x$ [m]")
+    close.set_ylabel(r"$y$ [m]")
+    # the close-up's region on the whole run, joined to the close-up's corners
+    whole.add_patch(Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ec="black", lw=1.0,
+                              zorder=10))  # fmt: skip
+    for (xa, ya), (xb, yb) in (((cx + half, cy + half), (0, 1)), ((cx + half, cy - half), (0, 0))):
+        fig.add_artist(ConnectionPatch((xa, ya), (xb, yb), coordsA=whole.transData, coordsB=close.transAxes,
+                                       color="0.45", lw=0.7, ls="--"))  # fmt: skip
+    gray = "0.35"
+    whole.legend(
+        handles=[
+            *whole.get_legend_handles_labels()[0],
+            Line2D([], [], ls="", marker="o", mfc="white", mec=gray, ms=8, mew=1.6, label="start"),
+            Line2D([], [], ls="", marker=r"$\rightarrow$", color=gray, ms=14, label="initial heading"),
+            Line2D([], [], ls="", marker="X", mfc=gray, mec=SWITCH, ms=7, mew=0.6, label="at a switch"),
+            Line2D([], [], ls="", marker="o", color=gray, ms=5, label="end"),
+            Rectangle((0, 0), 1, 1, fill=False, ec="black", lw=1.0, label="region of the close-up"),
+        ],
+        loc="best", fontsize=8.5,
+    )  # fmt: skip
     t_last = row["t_last_switch"] if np.isfinite(row["t_last_switch"]) else 0.0
-    close.set_title(f"From the last switch (t = {t_last:.1f} s): final headings")
+    close.set_title(f"Close-up from the last switch (t = {t_last:.1f} s) to t = {traj['t'].max():g} s")
     close.grid(alpha=0.3)
+    close.legend(
+        handles=[
+            Line2D([], [], ls="", marker="o", color=gray, ms=7, label="final position"),
+            Line2D([], [], ls="", marker=r"$\rightarrow$", color=gray, ms=14, label="final heading"),
+        ],
+        loc="lower right", fontsize=8.5,
+    )  # fmt: skip
     bound = np.sqrt(2 / row["k_v"]) * row["delta_o"]
     close.text(
         0.03, 0.97,
