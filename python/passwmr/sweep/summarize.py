@@ -2,6 +2,11 @@
 entry times, and, for the robots to which Theorem 1 applies, how many contradict each of its claims,
 with an example robot for each so that it can be rerun (`Dataset.rerun`).
 
+What the finite horizon makes of a run is said apart from the claims: a robot not yet in L at t_end
+is censored (Theorem 1's limit is t -> inf), not a counter-example; a switch count at the dwell's
+limit floor(t_end/tau_d) measures the horizon, not the controller; and a dwell tau_d below one step
+lets the supervisor switch at every step.
+
 A team sweep (team.py) reads the same per team, with Theorem 1's claims as carried to p_e space in
 docs/team.md, and a table by team size (and by spread, when it is a grid axis).
 """
@@ -15,6 +20,8 @@ from .bounds import CLAIMS
 from .dataset import Dataset, TeamDataset
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+SATURATED = 0.9  # n_switch at >= 90 % of the most switches the dwell allows in t_end
+CENSORED = {"entered": "not in L at t_end"}  # the claim that t_end censors
 # Theorem 1's claims as carried to teams (docs/team.md), with the phrase for a violation; kept apart
 # from the single robot's CLAIMS so that either list can grow alone.
 TEAM_CLAIMS = {
@@ -65,13 +72,15 @@ def _count(n: int, total: int) -> str:
     return f"{n:>7d} ({n / total:6.1%})" if total else f"{n:>7d}"
 
 
-def _claim_lines(frame: pd.DataFrame, id_column: str, noun: str, phrases: dict) -> list[str]:
+def _claim_lines(frame: pd.DataFrame, id_column: str, noun: str, phrases: dict, *, premise: bool = True
+                 ) -> list[str]:  # fmt: skip
     lines = []
+    first = (("premise_all", "a switch without 1)-2) (premise_all)"),) if premise else ()
     for _, row in claims(frame, id_column, phrases).iterrows():
         total = int(row["robots"])
         group = row["group"].replace("robots", noun)
         lines.append(f"    {group:<24s}{total:>7d} {noun}")
-        for claim, phrase in (("premise_all", "a switch without 1)-2) (premise_all)"), *phrases.items()):
+        for claim, phrase in (*first, *phrases.items()):
             if not total or (
                 row["group"] in ("and premise_all", "but not premise_all") and claim == "premise_all"
             ):
@@ -82,7 +91,7 @@ def _claim_lines(frame: pd.DataFrame, id_column: str, noun: str, phrases: dict) 
     return lines
 
 
-def arm_text(robots: pd.DataFrame) -> list[str]:
+def arm_text(robots: pd.DataFrame, dt: float, t_end: float) -> list[str]:
     n = len(robots)
     status = robots["status"].value_counts()
     never = int(robots["t_enter"].isna().sum())
@@ -97,7 +106,42 @@ def arm_text(robots: pd.DataFrame) -> list[str]:
         f"  t_enter [s]         {_quantiles(robots['t_enter'], '7.2f')}   ({never} never)",
         "  Theorem 1's claims (hypotheses hold: c_m > 0, c_m delta_o >= factor delta_m, decoupled):",
     ]
-    return lines + _claim_lines(robots, "robot", "robots", CLAIMS)
+    lines += _claim_lines(robots, "robot", "robots", _violations(CLAIMS))
+    return lines + _horizon_lines(robots, "robot", "robots", dt, t_end)
+
+
+def _violations(phrases: dict) -> dict:
+    """The claims a finite run can contradict: all but entering L, which t_end censors."""
+    return {k: v for k, v in phrases.items() if k not in CENSORED}
+
+
+def _horizon_lines(frame: pd.DataFrame, id_column: str, noun: str, dt: float, t_end) -> list[str]:
+    """What the finite horizon does: the censored (not yet in L at t_end), the switch counts at the
+    dwell's limit, and dwell runs whose tau_d is below one step."""
+    lines = [
+        "  Not yet in L at t_end (censored by the horizon, not a violation: Theorem 1's limit is t -> inf):",
+        *_claim_lines(frame, id_column, noun, CENSORED, premise=False),
+    ]
+    if "tau_d" not in frame:
+        return lines
+    t_end = np.asarray(frame["t_end"] if "t_end" in frame else t_end, dtype=float)
+    steps = np.floor(t_end / dt + 0.5)
+    n_d = np.maximum(np.floor(frame["tau_d"].to_numpy(dtype=float) / dt + 0.5), 1.0)
+    limit = np.floor(steps / n_d)  # at most one switch per dwell, the first at step n_d
+    supervisor = frame["supervisor"].to_numpy() if "supervisor" in frame else np.full(len(frame), "")
+    saturated = (supervisor != "none") & (frame["n_switch"].to_numpy() >= SATURATED * limit) & (limit >= 10)
+    short = (supervisor == "dwell") & (frame["tau_d"].to_numpy(dtype=float) < dt)
+    for mask, phrase, note in (
+        (saturated, "n_switch saturated", f">= {SATURATED:.0%} of floor(t_end/tau_d), the most the dwell "
+         "allows: the count measures t_end, not the controller"),
+        (short, "dwell with tau_d below one step", f"tau_d < dt = {dt:g} s: it may switch at every step"),
+    ):  # fmt: skip
+        if not mask.any() and phrase != "n_switch saturated":
+            continue
+        example = f"   e.g. {id_column} {int(frame.loc[mask, id_column].iloc[0])}" if mask.any() else ""
+        lines.append(f"  {phrase:<48s}{_count(int(mask.sum()), len(frame))}{example}")
+        lines.append(f"    ({note})")
+    return lines
 
 
 def _by(teams: pd.DataFrame, column: str, label: str, short: str) -> list[str]:
@@ -118,7 +162,7 @@ def _by(teams: pd.DataFrame, column: str, label: str, short: str) -> list[str]:
     return lines
 
 
-def team_arm_text(teams: pd.DataFrame, *, by_spread: bool = False) -> list[str]:
+def team_arm_text(teams: pd.DataFrame, dt: float, t_end: float, *, by_spread: bool = False) -> list[str]:
     n = len(teams)
     status = teams["status"].value_counts()
     never = int(teams["t_enter"].isna().sum())
@@ -139,7 +183,8 @@ def team_arm_text(teams: pd.DataFrame, *, by_spread: bool = False) -> list[str]:
         "  Theorem 1's claims in p_e space (hypotheses hold: c_m > 0, c_m delta_o >= factor delta_m,"
         " decoupled):"
     )
-    return lines + _claim_lines(teams, "team", "teams", TEAM_CLAIMS)
+    lines += _claim_lines(teams, "team", "teams", _violations(TEAM_CLAIMS))
+    return lines + _horizon_lines(teams, "team", "teams", dt, t_end)
 
 
 def summarize_teams(data: TeamDataset) -> str:
@@ -162,7 +207,7 @@ def summarize_teams(data: TeamDataset) -> str:
         if sub.empty:
             lines.append("  no teams finished yet")
             continue
-        lines.extend(team_arm_text(sub, by_spread=isinstance(spec.spread, Grid)))
+        lines.extend(team_arm_text(sub, spec.dt, spec.t_end, by_spread=isinstance(spec.spread, Grid)))
     lines.append("")
     lines.append(
         "entered L is measured at t_end (the theorem's limit is t -> inf)."
@@ -190,7 +235,7 @@ def summarize(data: Dataset | TeamDataset) -> str:
         if sub.empty:
             lines.append("  no robots finished yet")
             continue
-        lines.extend(arm_text(sub))
+        lines.extend(arm_text(sub, spec.dt, spec.t_end))
     lines.append("")
     lines.append(
         f"entered L is measured at t_end = {spec.t_end:g} s (the theorem's limit is t -> inf)."
