@@ -51,7 +51,20 @@ REF = "#8e44ad"  # the rotating reference theta_ref
 
 def style():
     """The context in which every figure is built and saved (text takes its font when created)."""
+    _load_backend()
     return mpl.rc_context(RC)
+
+
+def _load_backend() -> None:
+    """Load pyplot's backend once. In a notebook, loading the inline backend is what registers the
+    inline display of Figure objects; our figures are built without pyplot (returned, shown once)
+    and would otherwise print as text."""
+    if not _LOADED:
+        plt.close(plt.figure())
+        _LOADED.append(True)
+
+
+_LOADED: list[bool] = []
 
 
 def save(fig, path: Path) -> Path:
