@@ -21,10 +21,10 @@ def test_fig4_at_a_coarse_step_is_refused_naming_the_gain_and_the_largest_stable
     assert "\n" not in str(error)
 
 
-def test_fig4_just_inside_the_region_runs():
+def test_fig4_just_inside_the_region_runs_and_the_energy_balance_flags_it():
     preset = passwmr.presets.get("fig4")
     out = passwmr.simulate(preset.robots, **{**preset.settings, "dt": 0.019, "t_end": 1.0})
-    assert (out.summary.status == "ok").all()
+    assert list(out.summary.status) == ["inaccurate"]
 
 
 def test_a_bad_column_value_carries_its_column_row_and_value():

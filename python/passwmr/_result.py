@@ -12,7 +12,7 @@ from ._frame import frame
 SUMMARY_OUTPUTS = (
     "x", "y", "theta", "v", "w", "sigma", "phi", "kappa_v", "n_switch", "n_switch_inside",
     "t_last_switch", "t_enter", "c_m", "kappa_max", "phi_decreasing", "premise_all", "ratio_min",
-    "effort", "status",
+    "effort", "energy_drift", "t_inaccurate", "status",
 )  # fmt: skip
 SWITCH_COLUMNS = (
     "robot", "i", "k", "t", "sigma", "x", "y", "phi", "kappa_v", "dist", "ratio", "premise",

@@ -90,7 +90,11 @@ _OUTPUTS = {
     "ratio_min": ("m/sqrt(J)", "smallest dist(p, M_new)/sqrt(phi) over the switches outside L "
                   "(NaN: none); (13) asks >= c_m"),
     "effort": ("N^2 s", "integral of u_v^2 + u_w^2 (mixed units: N and N m)"),
-    "status": ("", '"ok", "diverged" (a state stopped being finite) or "collided" (left the free space)'),
+    "energy_drift": ("", "largest relative drift of the energy balance (passivity (3) under (6)) over the "
+                     "run: RK4's error, falling as dt^4 (NaN: not checked: noise, tau_max, t_c, polar)"),
+    "t_inaccurate": ("s", "first time the energy drift exceeded 1e-3 (NaN: never)"),
+    "status": ("", '"ok", "diverged" (a state stopped being finite), "collided" (left the free space) or '
+               '"inaccurate" (broke the energy balance; the run went on)'),
     "cm_bound": ("m/sqrt(J)", "the bound (15) for the geometry, whatever c_m was used (NaN in a sphere world "
                  "or where delta_m > alpha delta_o)"),
     "level_radius": ("m", "alpha delta_o, the radius of L (alpha = sqrt(2/k_v))"),

@@ -223,19 +223,40 @@ def plant(state, u, p):
     )
 
 
-def rk4_step(state, field, dt, k1=None):
-    """One classical Runge-Kutta 4 step of s' = field(s) of length dt (k1 = field(state) if given)."""
+def rk4_step(state, field, dt, k1=None, rate=None):
+    """One classical Runge-Kutta 4 step of s' = field(s) of length dt (k1 = field(state) if given).
+    With `rate`, also the integral of rate(s) over the step with RK4's weights on the same stages."""
 
     def shifted(h, k):
         return tuple(s + h * ks for s, ks in zip(state, k, strict=True))
 
-    k1 = field(state) if k1 is None else k1
-    k2 = field(shifted(dt / 2, k1))
-    k3 = field(shifted(dt / 2, k2))
-    k4 = field(shifted(dt, k3))
-    return tuple(
+    z2 = shifted(dt / 2, k1 := field(state) if k1 is None else k1)
+    z3 = shifted(dt / 2, k2 := field(z2))
+    z4 = shifted(dt, k3 := field(z3))
+    k4 = field(z4)
+    new = tuple(
         s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
     )
+    if rate is None:
+        return new
+    return new, dt / 6 * (rate(state) + 2 * rate(z2) + 2 * rate(z3) + rate(z4))
+
+
+# The energy balance's tolerance relative to the energy at the start of a segment (semantics.md).
+ENERGY_TOLERANCE = 1e-3
+
+
+def energy(state, theta_sigma, p):
+    """kappa + phi_v + k_w/2 (theta - theta_sigma)^2: constant between switches up to what the
+    damping dissipates (passivity (3) under (6))."""
+    x, y, theta, v, w = state
+    e = theta - theta_sigma
+    return p["m"] * v * v / 2 + p["inertia"] * w * w / 2 + phi_v(x, y, p) + p["k_w"] * e * e / 2
+
+
+def dissipation(state, p):
+    """b v^2 + b_w w^2, the rate at which (6)'s damping takes energy out."""
+    return p["b"] * state[3] ** 2 + p["b_w"] * state[4] ** 2
 
 
 def theta_of(sigma, theta1, theta2):
@@ -376,6 +397,14 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
     diverged = np.zeros(n, bool)  # stopped: non-finite, or left the free space
     collided = np.zeros(n, bool)
     enter_k = np.where(phi_v(state[0], state[1], p) <= delta_o2, 0, -1)  # start of the last run in L
+    # The energy balance, on the robots whose input is the law (6) itself.
+    checked = ~np.bool_(polar) & ~sampled & ~noisy & ~np.isfinite(p["tau_max"])
+    dissipated = np.zeros(n)
+    e0 = energy(state, theta_of(sigma, p["theta1"], p["theta2"]), p)
+    balance = e0.copy()
+    per_energy = np.where(e0 > 0, 1 / np.where(e0 > 0, e0, 1), 0.0)
+    drift_max = np.zeros(n)
+    inaccurate_k = np.full(n, -1)
     switch_chunks, traj_chunks = [], []
 
     zero = tuple(np.zeros(n) for _ in STATE)
@@ -400,8 +429,9 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
                 return plant(z, applied_input(z, theta_sigma, error, held), p)
 
             u1 = applied_input(state, theta_sigma, error, held)  # the input at the first RK4 stage
-            new = rk4_step(state, field, dt, k1=plant(state, u1, p))
+            new, lost = rk4_step(state, field, dt, k1=plant(state, u1, p), rate=lambda z: dissipation(z, p))
             running = ~diverged
+            dissipated = np.where(running, dissipated + lost, dissipated)
             effort = np.where(running, effort + (u1[0] * u1[0] + u1[1] * u1[1]) * dt, effort)
             state = (
                 new
@@ -421,6 +451,10 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
             inside = phi <= delta_o2
             enter_k = np.where(live & inside & (enter_k < 0), k, enter_k)
             enter_k = np.where(live & ~inside, -1, enter_k)
+            drift = np.abs(energy(state, theta_sigma, p) + dissipated - balance) * per_energy
+            drift_max = np.where(live, np.fmax(drift_max, drift), drift_max)
+            inaccurate_k = np.where(live & checked & (inaccurate_k < 0) & (drift > ENERGY_TOLERANCE), k,
+                                    inaccurate_k)  # fmt: skip
 
             # The measurement instants: every step, or every n_c steps where the control is sampled.
             instant = ~sampled | (k % np.maximum(n_c, 1) == 0)
@@ -452,6 +486,9 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
                 n_switch[j] += 1
                 k_last[j] = k
                 sigma[j] = new_sigma  # in effect from step k + 1
+                e_new = energy(state, theta_of(sigma, p["theta1"], p["theta2"]), p)[j]  # a new segment
+                balance[j] = e_new + dissipated[j]
+                per_energy[j] = np.where(e_new > 0, 1 / np.where(e_new > 0, e_new, 1), 0.0)
                 keep = n_switch[j] <= log_switches
                 jk = j[keep]
                 switch_chunks.append({"robot": jk, "i": n_switch[jk], "k": np.full(jk.shape, k),
@@ -477,7 +514,10 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
             "phi_decreasing": phi_decreasing, "premise_all": premise_all,
             "ratio_min": np.where(n_outside > 0, ratio_min, np.nan),
             "effort": effort,
-            "status": np.where(collided, "collided", np.where(diverged, "diverged", "ok")).astype(object),
+            "energy_drift": np.where(checked, drift_max, np.nan),
+            "t_inaccurate": np.where(inaccurate_k >= 0, inaccurate_k * dt, np.nan),
+            "status": np.where(collided, "collided", np.where(diverged, "diverged",
+                               np.where(inaccurate_k >= 0, "inaccurate", "ok"))).astype(object),
         }  # fmt: skip
     switches = _concat(switch_chunks, _SWITCH_DTYPES)
     trajectory = None if record_every is None else _concat(traj_chunks, _TRAJ_DTYPES)

@@ -9,7 +9,7 @@ use crate::actuator::Wheels;
 use crate::baseline::PolarLaw;
 use crate::control::ControlLaw;
 use crate::integrator::HeadingField;
-use crate::model::{State, THETA};
+use crate::model::{State, THETA, V, W};
 use crate::potential::Potential;
 use crate::real::{Lanes, Real, turn};
 
@@ -91,5 +91,12 @@ impl<const L: usize, P: Potential<Lanes<L>>> HeadingField<Lanes<L>> for Drive<'_
     fn eval_with(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> State<Lanes<L>> {
         let u = self.input(z, heading);
         self.law.plant.derivative_with(z, u, heading)
+    }
+
+    /// The dissipation b v^2 + b_w w^2 of (6)'s damping: what (10) and its w twin lose.
+    #[inline(always)]
+    fn rate(&self, z: &State<Lanes<L>>) -> Lanes<L> {
+        let g = &self.law.gains;
+        g.b * z[V] * z[V] + g.b_w * z[W] * z[W]
     }
 }

@@ -34,12 +34,15 @@ pub fn rk4_step<T: Real, const N: usize>(
     s + (k1 + (k2 + k3) * T::splat(2.0) + k4) * T::splat(dt / 6.0)
 }
 
-/// The robot's vector field with (sin, cos) of the heading passed in by the caller.
+/// The robot's vector field with (sin, cos) of the heading passed in by the caller, and a rate
+/// r(s) integrated alongside by the same RK4 (the run's: the dissipation of (10)).
 pub trait HeadingField<T> {
     fn eval_with(&self, s: &State<T>, heading: (T, T)) -> State<T>;
+    fn rate(&self, s: &State<T>) -> T;
 }
 
-/// One RK4 stage: the field at z = s + h k, its heading `heading` (of s) turned through h k_theta.
+/// One RK4 stage: the field at z = s + h k, its heading `heading` (of s) turned through h k_theta,
+/// and the rate at z.
 #[inline(always)]
 fn stage<T: Real>(
     f: &impl HeadingField<T>,
@@ -47,14 +50,19 @@ fn stage<T: Real>(
     heading: (T, T),
     k: &State<T>,
     h: T,
-) -> State<T> {
+) -> (State<T>, T) {
     let z = s + k * h;
-    f.eval_with(&z, turn(heading, k[THETA] * h, z[THETA]))
+    (
+        f.eval_with(&z, turn(heading, k[THETA] * h, z[THETA])),
+        f.rate(&z),
+    )
 }
 
 /// One RK4 step whose first stage k1 = f(s) the caller has already evaluated with `heading` =
 /// (sin, cos) of s's theta. The later stages turn that heading through their increment of theta
 /// (see [`turn`]) instead of reducing a fresh angle: one sin/cos reduction per step, not four.
+/// Also returns the integral of f.rate over the step with RK4's weights on the same stages
+/// (what RK4 would give for the rate appended to the state).
 #[inline(always)]
 pub fn rk4_step_from<T: Real>(
     f: &impl HeadingField<T>,
@@ -62,12 +70,14 @@ pub fn rk4_step_from<T: Real>(
     heading: (T, T),
     k1: State<T>,
     dt: f64,
-) -> State<T> {
+) -> (State<T>, T) {
     let half = T::splat(0.5 * dt);
-    let k2 = stage(f, s, heading, &k1, half);
-    let k3 = stage(f, s, heading, &k2, half);
-    let k4 = stage(f, s, heading, &k3, T::splat(dt));
-    s + (k1 + (k2 + k3) * T::splat(2.0) + k4) * T::splat(dt / 6.0)
+    let (k2, r2) = stage(f, s, heading, &k1, half);
+    let (k3, r3) = stage(f, s, heading, &k2, half);
+    let (k4, r4) = stage(f, s, heading, &k3, T::splat(dt));
+    let sixth = T::splat(dt / 6.0);
+    let step = s + (k1 + (k2 + k3) * T::splat(2.0) + k4) * sixth;
+    (step, (f.rate(s) + (r2 + r3) * T::splat(2.0) + r4) * sixth)
 }
 
 /// One RK4 step for a state whose size is known only at run time (a team of n robots).
@@ -97,6 +107,9 @@ mod tests {
         fn eval_with(&self, s: &State, heading: (f64, f64)) -> State {
             let u = self.0.u_with(s, 0.4, heading);
             self.0.plant.derivative_with(s, u, heading)
+        }
+        fn rate(&self, _: &State) -> f64 {
+            0.0
         }
     }
 
@@ -136,7 +149,7 @@ mod tests {
             a = rk4_step(fresh, &a, dt);
             let heading = b[THETA].sin_cos();
             let k1 = Field(&law).eval_with(&b, heading);
-            b = rk4_step_from(&Field(&law), &b, heading, k1, dt);
+            b = rk4_step_from(&Field(&law), &b, heading, k1, dt).0;
             worst = worst.max((a - b).amax());
         }
         assert!(worst < 1e-13, "worst deviation {worst:e}");

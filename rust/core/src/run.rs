@@ -22,6 +22,13 @@ use crate::supervisor::{Decision, PackSupervisor};
 /// How often, in steps, a run looks at the cancel flag.
 const CANCEL_POLL: u64 = 4096;
 
+/// The energy balance's tolerance, relative to the energy at the start of the segment between
+/// switches (docs/semantics.md, "Energy balance"). Measured drifts (they fall as dt^4): the
+/// cross-check robots below 1e-11 at dt = 1e-3 and 2e-10 at 2e-3; the fig4 preset 2.5e-6 at
+/// 1e-3, 3.7e-5 at 2e-3, 1.1e-3 at 5e-3 (flagged) and 8.4 at 0.019 (34 switches instead of 36);
+/// the default sweep's stiffer robots up to 4.9e-5 at 1e-3.
+pub const ENERGY_TOLERANCE: f64 = 1e-3;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
     Ok,
@@ -29,6 +36,9 @@ pub enum Status {
     Diverged,
     /// The robot left the free space of a sphere world (hit an obstacle or the boundary).
     Collided,
+    /// The run broke the energy balance beyond [`ENERGY_TOLERANCE`]: its numbers are not to be
+    /// trusted at this dt. The run went on to t_end.
+    Inaccurate,
 }
 
 impl Status {
@@ -37,6 +47,7 @@ impl Status {
             Status::Ok => "ok",
             Status::Diverged => "diverged",
             Status::Collided => "collided",
+            Status::Inaccurate => "inaccurate",
         }
     }
 }
@@ -60,6 +71,10 @@ pub struct Outcome {
     pub ratio_min: f64,
     /// The integral of u_v^2 + u_w^2 over the run (the input the plant received).
     pub effort: f64,
+    /// The largest relative drift of the energy balance over the run; NaN where not checked.
+    pub energy_drift: f64,
+    /// The time of the first step that broke the energy balance; NaN if none did.
+    pub t_inaccurate: f64,
     pub status: Status,
 }
 
@@ -119,6 +134,7 @@ struct Books {
     phi_decreasing: bool,
     premise_all: bool,
     ratio_min: f64,
+    t_inaccurate: f64,
     status: Status,
     /// The state and the effort where a diverged or collided run stopped.
     stopped_at: Option<(State, f64)>,
@@ -132,6 +148,8 @@ struct Look {
     finite: bool,
     now_inside: bool,
     decision: Decision,
+    /// The energy balance's relative drift since the segment began.
+    drift: f64,
 }
 
 /// Gather one quantity of every robot of the pack into lanes (padding lanes repeat robot 0).
@@ -265,6 +283,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 phi_decreasing: true,
                 premise_all: true,
                 ratio_min: f64::NAN,
+                t_inaccurate: f64::NAN,
                 status: Status::Ok,
                 stopped_at: None,
                 switches: Vec::new(),
@@ -276,6 +295,28 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
     let mut theta_sigma = Lanes::<L>::from_fn(|i| robot(i).theta_sigma(sigma[i]));
     let mut normal_cos = Lanes::<L>::from_fn(|i| normal_of(&books, i, sigma[i]).0);
     let mut normal_sin = Lanes::<L>::from_fn(|i| normal_of(&books, i, sigma[i]).1);
+
+    // The energy balance: between switches kappa + phi_v + k_w/2 (theta - theta_sigma)^2 plus
+    // what the damping dissipated is constant (passivity (3) under (6), with or without the
+    // decoupling term and with any estimates in it). Noise, saturation, sampled control and the
+    // baseline change the input, so their lanes are not checked.
+    let checked: [bool; L] = std::array::from_fn(|i| {
+        let r = robot(i);
+        !polar && r.n_c == 0 && !r.sensor.is_noisy() && !r.wheels.tau_max.is_finite()
+    });
+    let k_w = gather(robots, |r| r.gains.k_w);
+    let energy = |s: &State<Lanes<L>>, phi: Lanes<L>, theta_sigma: Lanes<L>| {
+        let e = s[THETA] - theta_sigma;
+        plant.kappa(s) + phi + k_w * e * e * 0.5
+    };
+    let mut dissipated = Lanes::<L>::splat(0.0);
+    let e0 = energy(&s, phi0, theta_sigma);
+    // per segment: the balance's value at its start, and 1 / the energy then
+    let mut balance = e0;
+    let inverse = |e: f64| if e > 0.0 { 1.0 / e } else { 0.0 };
+    let mut per_energy: [f64; L] = std::array::from_fn(|i| inverse(e0.0[i]));
+    let mut drift_max = [0.0f64; L];
+    let mut broken = [false; L];
 
     let mut drive = Drive {
         law: &law,
@@ -320,7 +361,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         drive.theta_sigma = theta_sigma;
         let (k1, u1, heading) = drive.first_stage(&s);
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
-        s = rk4_step_from(&drive, &s, heading, k1, dt);
+        let (next, lost) = rk4_step_from(&drive, &s, heading, k1, dt);
+        s = next;
+        dissipated += lost;
 
         // Measurement instants: every step, or every n_c steps where the control is sampled.
         let instant: [bool; L] = if options.sampled {
@@ -357,6 +400,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         // The common case is branch-free over the lanes; a lane that switches, stops being
         // finite or crosses the boundary of L_{delta_o^2} takes the slow path below.
         let clearance = potential.clearance(s[X], s[Y]);
+        let drift = energy(&s, phi, theta_sigma) + dissipated - balance;
         let look = |i: usize| Look {
             // not finite, or not in the free space: a collision ends the run like a divergence
             finite: s
@@ -370,12 +414,17 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 kappa_seen.0[i],
                 dist_seen.0[i],
             ),
+            drift: drift.0[i].abs() * per_energy[i],
         };
         let mut attention = false;
         for i in 0..L {
             let l = look(i);
             let switch = l.decision.switch & instant[i] & !polar;
-            attention |= !done[i] & (switch | !l.finite | (l.now_inside != inside[i]));
+            // a lane's run ends at its first non-finite or collided state: not counted
+            let counted = !done[i] & l.finite;
+            drift_max[i] = drift_max[i].max(if counted { l.drift } else { 0.0 });
+            let breaks = counted & checked[i] & !broken[i] & (l.drift > ENERGY_TOLERANCE);
+            attention |= !done[i] & (switch | !l.finite | (l.now_inside != inside[i]) | breaks);
         }
         if attention {
             let t = k as f64 * dt;
@@ -389,6 +438,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     finite,
                     now_inside,
                     decision,
+                    drift,
                 } = looks[i];
                 let switch = decision.switch & instant[i] & !polar;
                 // Conditions 1)-2) on the true state with the true mass (Theorem 1's premise).
@@ -413,6 +463,10 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     inside[i] = now_inside;
                     b.t_enter = if inside[i] { t } else { f64::NAN };
                 }
+                if checked[i] & !broken[i] & (drift > ENERGY_TOLERANCE) {
+                    broken[i] = true;
+                    b.t_inaccurate = t;
+                }
                 if switch {
                     let (x, y) = (s[X].0[i], s[Y].0[i]);
                     sigma[i] = 3 - sigma[i];
@@ -420,6 +474,15 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     let normal = b.normals[usize::from(sigma[i] - 1)];
                     theta_sigma.0[i] = robot(i).theta_sigma(sigma[i]);
                     (normal_cos.0[i], normal_sin.0[i]) = normal;
+                    // a new segment of the balance, with the new signal's potential
+                    let e = at(
+                        |x, y| energy(&s, potential.phi_v(x, y), theta_sigma),
+                        i,
+                        x,
+                        y,
+                    );
+                    balance.0[i] = e + dissipated.0[i];
+                    per_energy[i] = inverse(e);
                     b.n_switch += 1;
                     b.t_last_switch = t;
                     b.premise_all &= premise;
@@ -503,7 +566,12 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 premise_all: b.premise_all,
                 ratio_min: b.ratio_min,
                 effort,
-                status: b.status,
+                energy_drift: if checked[i] { drift_max[i] } else { f64::NAN },
+                t_inaccurate: b.t_inaccurate,
+                status: match b.status {
+                    Status::Ok if broken[i] => Status::Inaccurate,
+                    other => other,
+                },
             };
             RobotRun {
                 outcome,

@@ -277,6 +277,8 @@ fn summary_columns<'py>(py: Python<'py>, outcomes: &[Outcome]) -> PyResult<Bound
     column!(d, py, "premise_all", o().map(|o| o.premise_all));
     column!(d, py, "ratio_min", o().map(|o| o.ratio_min));
     column!(d, py, "effort", o().map(|o| o.effort));
+    column!(d, py, "energy_drift", o().map(|o| o.energy_drift));
+    column!(d, py, "t_inaccurate", o().map(|o| o.t_inaccurate));
     d.set_item("status", o().map(|o| o.status.as_str()).collect::<Vec<_>>())?;
     Ok(d)
 }

@@ -1,0 +1,57 @@
+//! The energy balance on the run path (docs/semantics.md): kappa + phi_v + k_w/2 (theta -
+//! theta_sigma)^2 plus the dissipation is constant between switches, so its drift is RK4's error.
+
+mod common;
+
+use std::sync::atomic::AtomicBool;
+
+use passwmr_core::{Status, SupervisorKind, run_robot};
+
+/// The fig4 preset's robot (python/passwmr/presets.py).
+const FIG4: [(&str, f64); 11] = [
+    ("x0", 0.5),
+    ("y0", 1.0),
+    ("b", 106.0),
+    ("k_v", 2.0e4),
+    ("k_w", 400.0),
+    ("b_w", 40.0),
+    ("delta_o", 10.0),
+    ("delta_m", 0.01),
+    ("tau_d", 0.5),
+    ("d", 0.05),
+    ("theta2", std::f64::consts::FRAC_PI_2),
+];
+
+fn fig4(dt: f64, t_end: f64) -> passwmr_core::Outcome {
+    let settings = common::settings(SupervisorKind::Dwell, dt, t_end);
+    let robot = common::robot(&FIG4, &settings);
+    run_robot(&robot, &settings, &AtomicBool::new(false))
+        .unwrap()
+        .outcome
+}
+
+#[test]
+fn the_drift_is_rk4s_error_falling_as_dt_to_the_fourth() {
+    let drift: Vec<f64> = [4e-3, 2e-3, 1e-3]
+        .iter()
+        .map(|&dt| fig4(dt, 2.0).energy_drift)
+        .collect();
+    for pair in drift.windows(2) {
+        let ratio = pair[0] / pair[1];
+        assert!((12.0..20.0).contains(&ratio), "{drift:?}");
+    }
+}
+
+#[test]
+fn a_coarse_step_is_flagged_where_it_breaks_the_balance_and_a_fine_one_is_not() {
+    let fine = fig4(1e-3, 25.0);
+    assert_eq!(fine.status, Status::Ok);
+    assert!(fine.t_inaccurate.is_nan() && fine.energy_drift < 1e-4);
+    let coarse = fig4(0.019, 25.0);
+    assert_eq!(coarse.status, Status::Inaccurate);
+    assert!(coarse.energy_drift > 1.0 && coarse.t_inaccurate > 0.0);
+    assert_ne!(
+        coarse.n_switch, fine.n_switch,
+        "the flagged run's count is wrong"
+    );
+}
