@@ -23,8 +23,8 @@ names, numbers, strings, true/false, pi, inf; + - * / ** and unary minus; == != 
 `in [..]`; and, or, not, or & | ~ (element-wise); row functions abs, sqrt, log, log10, exp, round(x, n),
 isnan, isfinite, paired(x, cond) (x at the robot of the same draw and start in the arm where cond
 holds: the arms are paired); and aggregations mean, median, sum, count, min, max, quantile(x, q),
-nunique, all, any, each taking `where = cond` (a subset) and `by = expr` or `by = [expr, ..]` (one value per group,
-which min, max, mean, median, count, all, any reduce in turn).
+nunique, all, any, each taking `where = cond` (a subset) and `by = expr` or `by = [expr, ..]` (one
+value per group, which min, max, mean, median, count, all, any reduce in turn).
 """
 
 from __future__ import annotations
@@ -96,7 +96,16 @@ class Evaluator:
             tree = ast.parse(text.strip(), mode="eval")
         except SyntaxError as exc:
             raise InvalidInputError(f"{text!r}: not an expression ({exc.msg})") from None
-        return self.eval(tree.body, text)
+        try:
+            return self.eval(tree.body, text)
+        except InvalidInputError:
+            raise
+        except (TypeError, ValueError, KeyError, ZeroDivisionError) as exc:
+            # e.g. `a == 'x' & b`, which binds as a == ('x' & b): & | bind tighter than ==
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise InvalidInputError(
+                f"{text!r}: cannot evaluate ({first}); parenthesize comparisons joined by & or |"
+            ) from None
 
     def eval(self, node, text: str):
         if isinstance(node, ast.Constant) and isinstance(node.value, (int, float, str, bool)):
@@ -254,7 +263,8 @@ def parse_stated(text: str, tolerance: float | None = None) -> Stated:
     match = _STATED.match(str(text))
     if not match or not any(c.isdigit() for c in match["a"]):
         raise InvalidInputError(
-            f"stated = {text!r}: expected a number as written, e.g. '3.9 %', '1,001', '7.5e5', '<= 1', '87-95 %'"
+            f"stated = {text!r}: expected a number as written,"
+            " e.g. '3.9 %', '1,001', '7.5e5', '<= 1', '87-95 %'"
         )
     a = match["a"].replace(",", "")
     b = match["b"].replace(",", "") if match["b"] else None
@@ -273,7 +283,9 @@ def _agrees(stated: Stated, low: float, high: float) -> bool:
     if stated.op == "=":
         return abs(lo - stated.low) <= stated.half_unit + eps
     if stated.op == "range":
-        return abs(lo - stated.low) <= stated.half_unit + eps and abs(hi - stated.high) <= stated.half_unit + eps
+        return (
+            abs(lo - stated.low) <= stated.half_unit + eps and abs(hi - stated.high) <= stated.half_unit + eps
+        )
     return {"<": lo < stated.low, "<=": lo <= stated.low + eps, ">": lo > stated.low,
             ">=": lo >= stated.low - eps}[stated.op]  # fmt: skip
 
@@ -315,13 +327,17 @@ def parse_claims(text: str, where: str = CLAIMS_FILE) -> ClaimsFile:
         raise InvalidInputError(f"{where}: not valid TOML ({exc})") from None
     unknown = set(data) - {"claim", "reduced"}
     if unknown:
-        raise InvalidInputError(f"{where}: unknown table {sorted(unknown)[0]!r}; it takes [[claim]] and [reduced]")
+        raise InvalidInputError(
+            f"{where}: unknown table {sorted(unknown)[0]!r}; it takes [[claim]] and [reduced]"
+        )
     claims, names = [], set()
     for i, entry in enumerate(data.get("claim", [])):
         label = f"{where}: claim[{i}]"
         bad = set(entry) - set(_CLAIM_KEYS)
         if bad:
-            raise InvalidInputError(f"{label}: unknown key {sorted(bad)[0]!r}; a claim takes {', '.join(_CLAIM_KEYS)}")
+            raise InvalidInputError(
+                f"{label}: unknown key {sorted(bad)[0]!r}; a claim takes {', '.join(_CLAIM_KEYS)}"
+            )
         for key in ("name", "expr", "stated"):
             if key not in entry:
                 raise InvalidInputError(f"{label}: missing {key}")
@@ -343,7 +359,9 @@ def parse_claims(text: str, where: str = CLAIMS_FILE) -> ClaimsFile:
             raise InvalidInputError(f"{label} ({name}): two expressions need a range 'a-b' as stated")
         table = entry.get("table", "robots")
         if table not in ("robots", "teams", "switches"):
-            raise InvalidInputError(f"{label} ({name}): table = {table!r}: expected robots, teams or switches")
+            raise InvalidInputError(
+                f"{label} ({name}): table = {table!r}: expected robots, teams or switches"
+            )
         claims.append(Claim(name, expr, stated, table, entry.get("quote"), bool(entry.get("reduced", False))))
     samples = data.get("reduced", {}).get("samples")
     return ClaimsFile(claims, None if samples is None else int(samples))
