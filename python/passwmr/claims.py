@@ -10,6 +10,9 @@ claims.toml is a list of claims (docs/claims.md):
     quote = "| 0.05 | 3.9 % |"             # optional: a README fragment that must contain it
     reduced = true                         # optional: holds on the reduced run too (see [reduced])
 
+    [reduced]                              # the spec's sweep.samples (or replicates) of the reduced run
+    samples = 64
+
 `stated` is a number as written ("1,001", "7.5e5", "3.9 %", "< 0", "<= 1", "87-95 %"): a "%" scales
 the measured value by 100, the digits give the rounding (the measured value must round to the
 stated one: within half a unit of its last digit, or `tolerance`; `scale = 100` reads a number
@@ -314,7 +317,7 @@ class Outcome:
 @dataclass(frozen=True)
 class ClaimsFile:
     claims: list[Claim]
-    reduced_samples: int | None
+    reduced: dict  # sweep keys (samples, replicates) of the reduced run that tests check
 
 
 _CLAIM_KEYS = ("name", "expr", "stated", "table", "quote", "reduced", "tolerance", "scale")
@@ -363,8 +366,11 @@ def parse_claims(text: str, where: str = CLAIMS_FILE) -> ClaimsFile:
                 f"{label} ({name}): table = {table!r}: expected robots, teams or switches"
             )
         claims.append(Claim(name, expr, stated, table, entry.get("quote"), bool(entry.get("reduced", False))))
-    samples = data.get("reduced", {}).get("samples")
-    return ClaimsFile(claims, None if samples is None else int(samples))
+    reduced = data.get("reduced", {})
+    for key, value in reduced.items():
+        if key not in ("samples", "replicates") or isinstance(value, bool) or not isinstance(value, int):
+            raise InvalidInputError(f"{where}: reduced.{key} = {value!r}: [reduced] takes samples and replicates")
+    return ClaimsFile(claims, dict(reduced))
 
 
 def read_claims(study: str | Path) -> ClaimsFile:

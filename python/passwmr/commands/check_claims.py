@@ -17,13 +17,13 @@ def register(subparsers) -> None:
         description="Recompute each claim of STUDY/claims.toml on the dataset DIR and print stated against "
         "measured. Exit 1 if a claim does not agree with the data (or its stated number is no longer in "
         "STUDY/README.md), 2 on an error. DIR must hold the complete sweep of the spec STUDY.toml beside the "
-        "folder (with --reduced: that spec at the claims file's [reduced] samples).",
+        "folder (with --reduced: that spec with the claims file's [reduced] samples or replicates).",
     )
     p.add_argument("study", metavar="STUDY", help="the study folder, e.g. sweeps/decoupling")
     p.add_argument("dir", metavar="DIR", help="the dataset written by passwmr sweep STUDY.toml")
     p.add_argument(
         "--reduced", action="store_true",
-        help="check only the claims marked reduced, on a run of the spec at [reduced] samples",
+        help="check only the claims marked reduced, on a run of the spec with [reduced] samples",
     )  # fmt: skip
     p.set_defaults(run=run)
 
@@ -34,7 +34,7 @@ def run(args) -> int:
 
     study = Path(args.study)
     data = load(args.dir)
-    _same_spec(study, data, read_claims(study).reduced_samples if args.reduced else None)
+    _same_spec(study, data, read_claims(study).reduced if args.reduced else None)
     outcomes = check(study, data, reduced=args.reduced)
     print(table(outcomes))
     bad = [o for o in outcomes if not (o.ok and o.in_readme)]
@@ -45,18 +45,25 @@ def run(args) -> int:
     return 1 if bad else 0
 
 
-def _same_spec(study: Path, data, samples: int | None) -> None:
-    """Refuse an incomplete dataset, or one of another spec than STUDY.toml (at `samples`, if given)."""
-    from ..errors import InvalidInputError
+def reduced_spec(study: Path, reduced: dict | None):
+    """The spec STUDY.toml, with the sweep keys of [reduced] (samples, replicates) if given."""
     from ..sweep import spec as spec_module
     from ..sweep import team
 
     path = study.with_suffix(".toml")
     text, name = spec_module.read_file(path)
-    data_toml = spec_module.tomllib.loads(text)
-    if samples is not None:
-        data_toml.setdefault("sweep", {})["samples"] = samples
-    given = (team.parse if team.is_team_spec(text) else spec_module.parse)(data_toml, default_name=name)
+    data = spec_module.tomllib.loads(text)
+    data.setdefault("sweep", {}).update(reduced or {})
+    return (team.parse if team.is_team_spec(text) else spec_module.parse)(data, default_name=name)
+
+
+def _same_spec(study: Path, data, reduced: dict | None) -> None:
+    """Refuse an incomplete dataset, or one of another spec than STUDY.toml (with [reduced], if given)."""
+    from ..errors import InvalidInputError
+    from ..sweep import spec as spec_module
+
+    path = study.with_suffix(".toml")
+    given = reduced_spec(study, reduced)
     differences = spec_module.differences(data.spec.canonical(), given.canonical())
     if differences:
         raise InvalidInputError(f"{data.root}: not the sweep of {path}: {differences[0]}")
