@@ -20,6 +20,8 @@ import pandas as pd
 
 import passwmr
 from passwmr.sweep import load
+from passwmr.sweep.plots import label as axis_label
+from passwmr.sweep.plots import scale_axis, spacing
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 SUPERVISOR_STYLE = {"theorem": ("tab:blue", "theorem"), "dwell": ("tab:orange", "dwell")}
@@ -50,7 +52,9 @@ def mismatch(data, out: Path) -> None:
     for ax, title in ((axes[0], "settled by t_end"), (axes[1], "phi_v decreasing at switches outside L")):
         ax.axvspan(0.5, 1.5, color="green", alpha=0.08, label="|1 - p| <= 0.5")
         ax.axvline(1, color="black", lw=0.8, ls="--")
-        ax.set_xlabel(r"p = $\hat m \hat d / (m d)$   (1: the coupling cancelled exactly; 0: decouple off)")
+        ax.set_xlabel(
+            r"p = $\hat m \hat d / (m d)$ (dimensionless; 1: the coupling cancelled exactly; 0: decouple off)"
+        )
         ax.set_ylabel("fraction of robots")
         ax.set_ylim(-0.03, 1.03)
         ax.set_title(title, fontsize=10)
@@ -74,25 +78,27 @@ def mismatch(data, out: Path) -> None:
 def noise(data, out: Path) -> None:
     """One noise channel at a time (the other two at zero), per supervisor."""
     r = data.robots
-    channels = (("noise_x", "position noise [m] (x and y)"), ("noise_theta", "heading noise [rad]"),
-                ("noise_v", "velocity noise [m/s, rad/s] (v and w)"))  # fmt: skip
+    channels = (("noise_x", "position noise on x and y [m]"), ("noise_theta", "heading noise [rad]"),
+                ("noise_v", "velocity noise on v and w [m/s, rad/s]"))  # fmt: skip
     fig, axes = plt.subplots(2, 3, figsize=(16, 8.5), constrained_layout=True, sharey="row")
     for col, (channel, label) in enumerate(channels):
         others = [c for c, _ in channels if c != channel]
         sub = r[(r[others[0]] == 0) & (r[others[1]] == 0)]
         levels = np.sort(sub[channel].unique())
-        at = np.arange(len(levels))
+        at = levels  # the grid's own spacing: 0 and geometric levels, a symlog axis
+        metrics = (("settled", "o-"), ("entered", "s--"), ("at_most_one_inside", "^:"),
+                   ("phi_decreasing", "x-."), ("premise_all", "d-"))  # fmt: skip
         for supervisor, (color, name) in SUPERVISOR_STYLE.items():
             g = sub[sub["supervisor"] == supervisor].groupby(channel)
-            means = g[["settled", "entered", "at_most_one_inside", "phi_decreasing"]].mean().reindex(levels)
-            for metric, style in (("settled", "o-"), ("entered", "s--"), ("at_most_one_inside", "^:"),
-                                  ("phi_decreasing", "x-.")):  # fmt: skip
-                axes[0, col].plot(at, means[metric], style, color=color, label=f"{name}: {metric}", ms=4)
+            means = g[[m for m, _ in metrics]].mean().reindex(levels)
+            for metric, style in metrics:
+                axes[0, col].plot(at, means[metric], style, color=color, label=f"{name}: {metric}", ms=4,
+                                  lw=2.2 if metric == "premise_all" else 1.2)  # fmt: skip
             counts = g[["n_switch", "n_switch_inside"]].median().reindex(levels)
             axes[1, col].plot(at, counts["n_switch"], "o-", color=color, label=f"{name}: switches")
             axes[1, col].plot(at, counts["n_switch_inside"], "s--", color=color, label=f"{name}: inside L")
         for row in (0, 1):
-            axes[row, col].set_xticks(at, [f"{v:g}" for v in levels])
+            scale_axis(axes[row, col], levels, spacing(levels))
             axes[row, col].grid(alpha=0.3)
         axes[1, col].set_xlabel(label)
         n = int((sub["supervisor"] == "theorem").sum() / len(levels))
@@ -103,7 +109,7 @@ def noise(data, out: Path) -> None:
     axes[1, 0].set_ylabel("median count over the run")
     axes[1, 0].set_yscale("symlog", linthresh=1)
     axes[1, 0].set_ylim(0, None)
-    axes[0, 2].legend(fontsize=7, loc="lower left")
+    axes[0, 2].legend(fontsize=7, loc="lower left", ncol=2)
     axes[1, 2].legend(fontsize=7, loc="upper left")
     fig.suptitle(f"{data.spec.name}: {len(r)} robots, fig4 setup, noise i.i.d. every dt = {data.spec.dt:g} s")
     _save(fig, out / "channels.png")
@@ -168,7 +174,7 @@ def sampled(data, out: Path) -> None:
     axes[0].set_yscale("log")
     axes[0].set_ylim(r["b"].min() * 0.9, r["b"].max() * 1.1)
     axes[0].set_xlabel("control period t_c [ms] (dt = 1 ms)")
-    axes[0].set_ylabel("damping b")
+    axes[0].set_ylabel(axis_label("b"))
     axes[0].set_title("theorem supervisor, each robot (t_c > 0); dwell: the same divergences", fontsize=10)
     axes[0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), markerscale=3)
     levels = np.sort(r["t_c"].unique())
@@ -204,12 +210,11 @@ def baseline(data, out: Path) -> None:
     colors = dict(zip(arms, ("tab:blue", "tab:orange", "tab:green"), strict=True))
     levels = np.sort(r["noise_x"].unique())
     fig, axes = plt.subplots(2, 2, figsize=(14, 9.5), constrained_layout=True)
-    at = np.arange(len(levels))
     for arm in arms:
         g = r[r["arm_name"] == arm].groupby("noise_x")[["settled", "entered"]].mean().reindex(levels)
-        axes[0, 0].plot(at, g["settled"], "o-", color=colors[arm], label=f"{arm}: settled")
-        axes[0, 0].plot(at, g["entered"], "s--", color=colors[arm], label=f"{arm}: in L", ms=4)
-    axes[0, 0].set_xticks(at, [f"{v:g}" for v in levels])
+        axes[0, 0].plot(levels, g["settled"], "o-", color=colors[arm], label=f"{arm}: settled")
+        axes[0, 0].plot(levels, g["entered"], "s--", color=colors[arm], label=f"{arm}: in L", ms=4)
+    scale_axis(axes[0, 0], levels, spacing(levels))
     axes[0, 0].set_xlabel("position noise on x and y [m]")
     axes[0, 0].set_ylabel("fraction of robots at t_end")
     axes[0, 0].set_ylim(-0.03, 1.03)

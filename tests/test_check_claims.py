@@ -125,7 +125,7 @@ def test_a_grouped_value_against_a_range_or_a_bound():
     [
         ('[[claim]]\nname = "a"\nstated = "1"\n', "missing expr"),
         ('[[claim]]\nname = "a"\nexpr = "1"\nstated = "1"\nwhat = 1\n', "unknown key 'what'"),
-        ('[[claim]]\nname = "a"\nexpr = "1"\nstated = "1"\n[[claim]]\nname = "a"\nexpr = "1"\nstated = "1"\n', "twice"),
+        ('[[claim]]\nname = "a"\nexpr = "1"\nstated = "1"\n' * 2, "twice"),
         ('[[claim]]\nname = "a"\nexpr = ["1", "2"]\nstated = "1"\n', "range"),
         ('[reduced]\nsamples = "x"\n', "reduced.samples"),
         ("[other]\n", "unknown table"),
@@ -200,7 +200,9 @@ def test_check_claims_errors_are_one_line_with_exit_2(study, capsys):
     _write(study, '[[claim]]\nname = "x"\nexpr = "mean(nope)"\nstated = "1"\n', "1\n")
     assert cli.main(["check-claims", str(study / "tiny"), str(study / "data")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == "passwmr check-claims: error: claim 'x': 'mean(nope)': 'nope' is not a column of the robots table"
+    assert err == (
+        "passwmr check-claims: error: claim 'x': 'mean(nope)': 'nope' is not a column of the robots table"
+    )
     # a dataset of another spec is refused, naming the key that differs
     _write(study, '[[claim]]\nname = "x"\nexpr = "1"\nstated = "1"\n[reduced]\nsamples = 2\n', "1\n")
     assert cli.main(["check-claims", str(study / "tiny"), str(study / "data"), "--reduced"]) == 2

@@ -369,7 +369,9 @@ def parse_claims(text: str, where: str = CLAIMS_FILE) -> ClaimsFile:
     reduced = data.get("reduced", {})
     for key, value in reduced.items():
         if key not in ("samples", "replicates") or isinstance(value, bool) or not isinstance(value, int):
-            raise InvalidInputError(f"{where}: reduced.{key} = {value!r}: [reduced] takes samples and replicates")
+            raise InvalidInputError(
+                f"{where}: reduced.{key} = {value!r}: [reduced] takes samples and replicates (integers)"
+            )
     return ClaimsFile(claims, dict(reduced))
 
 

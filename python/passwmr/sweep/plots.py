@@ -257,13 +257,22 @@ def _ticks(ax, ax_x: Axis, ax_y: Axis) -> None:
 def profile(data: Dataset, x: str, path: Path) -> None:
     swept(data, x)
     axis = _axis(data, x, bins=16)
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 9.5), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(3, 1, figsize=(10.5, 9.5), sharex=True, constrained_layout=True)
     robots = data.robots
     arms = list(_arms(data))
     missing = []
     # the arms' quartile bars side by side around each level, in the axis' own spacing
-    span = np.diff(np.log(axis.centers)).min() if axis.spacing == "log" and len(axis.centers) > 1 else None
+    positive = axis.centers[axis.centers > 0]
+    span = np.diff(np.log(positive)).min() if len(positive) > 1 else 0.0
     step = np.diff(axis.centers).min() if len(axis.centers) > 1 else 1.0
+    linthresh = positive.min() if len(positive) else 1.0
+
+    def shift(at, offset):
+        if axis.spacing == "linear":
+            return at + offset * step
+        # log and symlog: a factor on positive levels; 0 (symlog) moves within the linear part
+        return np.where(at > 0, at * np.exp(offset * span), offset * linthresh)
+
     for arm, name, mask in arms:
         color = ARM_COLORS[arm % len(ARM_COLORS)]
         offset = (arm - (len(arms) - 1) / 2) * 0.12
@@ -271,7 +280,7 @@ def profile(data: Dataset, x: str, path: Path) -> None:
         sub = sub[mask]
         groups = sub.groupby("bin")
         at = axis.centers[np.asarray(list(groups.groups))]
-        shifted = at * np.exp(offset * span) if span is not None else at + offset * step
+        shifted = shift(at, offset)
         for ax, metric in ((axes[0], "n_switch"), (axes[1], "t_enter")):
             q = groups[metric].quantile([0.25, 0.5, 0.75]).unstack()
             xs, lo, mid, hi = broken(shifted, q[0.25], q[0.5], q[0.75])
@@ -303,10 +312,15 @@ def profile(data: Dataset, x: str, path: Path) -> None:
         twin.legend(loc="lower right", fontsize=7)
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
-    scale_axis(axes[2], axis.centers if axis.grid else [], axis.spacing if axis.grid else "linear")
-    if not axis.grid and axis.spacing == "log":
+        right = 1.1 if ax is axes[2] and bound.nunique() > 1 else 1.02  # clear of the twin axis
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(right, 1.0), handlelength=3)
+    if axis.grid:
+        scale_axis(axes[2], axis.centers, axis.spacing)
+    elif axis.spacing == "log":
         axes[2].set_xscale("log")
+    if axis.spacing != "linear":  # the margins of a log or symlog axis, not its negative decades
+        lo, hi = axis.centers.min(), axis.centers.max()
+        axes[2].set_xlim(lo / 1.5 if lo > 0 else -0.6 * linthresh, hi * 1.5)
     axes[2].set_xlabel(_label(x) + ("" if axis.grid else "  (binned)"))
     fig.suptitle(f"{_title(data)}: against {x}", fontsize=10)
     fig.savefig(path, dpi=110)
