@@ -71,7 +71,7 @@ def test_paired_reads_the_same_robot_in_another_arm():
     assert list(theorem) == [2, 2, 3, 3, 0, 0]
     # settled under the dwell practice only: sample 2
     assert ev("count(settled & ~paired(settled, supervisor == 'theorem') & (supervisor == 'dwell'))") == 1
-    with pytest.raises(InvalidInputError, match="more than one arm"):
+    with pytest.raises(InvalidInputError, match="more than one row per pair"):
         ev("paired(b, b > 0)")
 
 

@@ -25,7 +25,8 @@ The expression language is parsed by `ast` and walked over a whitelist (nothing 
 names, numbers, strings, true/false, pi, inf; + - * / ** and unary minus; == != < <= > >= (chained),
 `in [..]`; and, or, not, or & | ~ (element-wise); row functions abs, sqrt, log, log10, exp, round(x, n),
 isnan, isfinite, paired(x, cond) (x at the robot of the same draw and start in the arm where cond
-holds: the arms are paired); and aggregations mean, median, sum, count, min, max, quantile(x, q),
+holds: the arms are paired; paired(x, cond, on=[a, b]) pairs the rows equal in columns a and b
+instead); and aggregations mean, median, sum, count, min, max, quantile(x, q),
 nunique, all, any, each taking `where = cond` (a subset) and `by = expr` or `by = [expr, ..]` (one
 value per group, which min, max, mean, median, count, all, any reduce in turn).
 """
@@ -49,7 +50,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 CLAIMS_FILE = "claims.toml"
-PAIR_KEYS = {"robots": ("sample", "replicate"), "teams": ("draw", "size", "spread_index")}
+PAIR_KEYS = {"robots": ("sample", "replicate"), "teams": ("sample", "replicate")}  # arms share these
 
 
 class Groups:
@@ -169,8 +170,10 @@ class Evaluator:
         name = node.func.id
         keywords = {k.arg: k.value for k in node.keywords}
         if name in _ROW or name in ("round", "paired"):
-            if keywords:
-                raise InvalidInputError(f"{text!r}: {name}() takes no keywords")
+            if set(keywords) - ({"on"} if name == "paired" else set()):
+                raise InvalidInputError(
+                    f"{text!r}: {name}() takes no keywords" + (" but on=" if name == "paired" else "")
+                )
             args = [self.eval(a, text) for a in node.args]
             if name == "round":
                 if len(args) != 2 or not isinstance(args[1], int):
@@ -179,7 +182,14 @@ class Evaluator:
             if name == "paired":
                 if len(args) != 2:
                     raise InvalidInputError(f"{text!r}: paired(x, cond) takes a value and a condition")
-                return self._paired(*args, text=text)
+                on = None
+                if "on" in keywords:
+                    node_on = keywords["on"]
+                    elts = node_on.elts if isinstance(node_on, (ast.List, ast.Tuple)) else [node_on]
+                    if not all(isinstance(e, ast.Name) and e.id in self.frame.columns for e in elts):
+                        raise InvalidInputError(f"{text!r}: paired(on=...) takes column names")
+                    on = tuple(e.id for e in elts)
+                return self._paired(*args, text=text, on=on)
             if len(args) != 1:
                 raise InvalidInputError(f"{text!r}: {name}() takes one argument")
             return _combine(lambda a, _: _ROW[name](a), args[0], None)
@@ -216,14 +226,14 @@ class Evaluator:
             raise InvalidInputError(f"{text!r}: a grouped value cannot be used per row")
         return pd.Series(value, index=self.frame.index)
 
-    def _paired(self, value, cond, *, text: str) -> pd.Series:
-        keys = [k for k in PAIR_KEYS.get(self.table, ()) if k in self.frame.columns]
+    def _paired(self, value, cond, *, text: str, on: tuple[str, ...] | None = None) -> pd.Series:
+        keys = list(on) if on else [k for k in PAIR_KEYS.get(self.table, ()) if k in self.frame.columns]
         if not keys:
             raise InvalidInputError(f"{text!r}: paired() needs the {self.table} table's pairing columns")
         value, cond = self._rows(value, text), self._rows(cond, text)
         other = self.frame.loc[cond.astype(bool), keys].assign(_v=value[cond.astype(bool)])
         if other.duplicated(keys).any():
-            raise InvalidInputError(f"{text!r}: paired(): the condition selects more than one arm")
+            raise InvalidInputError(f"{text!r}: paired(): the condition selects more than one row per pair")
         merged = self.frame[keys].merge(other, on=keys, how="left")
         return pd.Series(merged["_v"].to_numpy(), index=self.frame.index)
 
@@ -396,9 +406,12 @@ def frames(data) -> dict[str, pd.DataFrame]:
 
 def measure(claim: Claim, tables: dict[str, pd.DataFrame]) -> tuple[float, float]:
     """The measured value of a claim: (value, value), or the ends of a range."""
-    if claim.table not in tables:
-        raise InvalidInputError(f"claim {claim.name!r}: this dataset has no {claim.table} table")
-    evaluator = Evaluator(tables[claim.table], claim.table)
+    table = claim.table
+    if table == "robots" and "teams" in tables:  # the default names a team sweep's main table too
+        table = "teams"
+    if table not in tables:
+        raise InvalidInputError(f"claim {claim.name!r}: this dataset has no {table} table")
+    evaluator = Evaluator(tables[table], table)
     values = []
     for expr in claim.expr:
         try:
