@@ -207,3 +207,26 @@ def test_check_claims_errors_are_one_line_with_exit_2(study, capsys):
     _write(study, '[[claim]]\nname = "x"\nexpr = "1"\nstated = "1"\n[reduced]\nsamples = 2\n', "1\n")
     assert cli.main(["check-claims", str(study / "tiny"), str(study / "data"), "--reduced"]) == 2
     assert "sweep.samples = 4 there, 2 here" in capsys.readouterr().err
+
+
+def test_paired_on_named_columns_and_a_readme_elsewhere(tmp_path):
+    from passwmr.claims import check
+
+    # pair each dwell row with the theorem row of the same sample, named explicitly
+    assert list(ev("paired(b, supervisor == 'theorem', on=[sample])")) == [1.0, 1.0, 4.0, 4.0, 9.0, 9.0]
+    with pytest.raises(InvalidInputError, match="column names"):
+        ev("paired(b, supervisor == 'theorem', on=[1])")
+    side, parent = tmp_path / "side", tmp_path / "parent"
+    side.mkdir()
+    parent.mkdir()
+    (parent / "README.md").write_text("The side run settled 66.7 % of its robots.\n")
+    (side / "claims.toml").write_text(
+        'readme = "../parent/README.md"\n[[claim]]\nname = "s"\nexpr = "mean(settled)"\nstated = "66.7 %"\n'
+    )
+
+    class Data:
+        robots = FRAME.assign(robot=range(6))
+        switches = pd.DataFrame({"robot": [0], "i": [1]})
+
+    (outcome,) = check(side, Data())
+    assert outcome.ok and outcome.in_readme and outcome.measured == "66.667 %"

@@ -19,16 +19,19 @@ from passwmr.commands.check_claims import reduced_spec
 from passwmr.sweep import runner, team
 
 SWEEPS = Path(__file__).resolve().parent.parent / "sweeps"
-STUDIES = sorted(p.name for p in SWEEPS.iterdir() if (p / "README.md").exists())
+STUDIES = sorted(
+    p.name for p in SWEEPS.iterdir() if (p / "README.md").exists() or (p / "claims.toml").exists()
+)
 FULL = ("robustness-sampled", "robustness-mismatch")
 
 
 def test_every_study_has_a_claims_file_whose_numbers_are_in_its_readme():
     assert len(STUDIES) >= 11
     for study in STUDIES:
-        claims = read_claims(SWEEPS / study).claims
+        parsed = read_claims(SWEEPS / study)
+        claims = parsed.claims
         assert len(claims) >= 5, study
-        readme = " ".join((SWEEPS / study / "README.md").read_text().split())
+        readme = " ".join((SWEEPS / study / parsed.readme).read_text().split())
         for c in claims:
             assert " ".join((c.quote or c.stated.text).split()) in readme, (study, c.name)
 

@@ -3,6 +3,8 @@
 A study folder sweeps/<study>/ holds README.md and claims.toml; its spec is sweeps/<study>.toml.
 claims.toml is a list of claims (docs/claims.md):
 
+    readme = "../obstacles/README.md"      # optional, before the tables: where the numbers are
+                                           # written (a side run's are in its parent's README)
     [[claim]]
     name = "dwell 0.05: premise_all"
     expr = "mean(premise_all, where = tau_d == 0.05)"
@@ -14,17 +16,17 @@ claims.toml is a list of claims (docs/claims.md):
     samples = 64
 
 `stated` is a number as written ("1,001", "7.5e5", "3.9 %", "< 0", "<= 1", "87-95 %"): a "%" scales
-the measured value by 100, the digits give the rounding (the measured value must round to the
-stated one: within half a unit of its last digit, or `tolerance`; `scale = 100` reads a number
-written without "%" as percentage points), a leading <, <=, >, >= makes it
-a bound, and a range "a-b" compares the smallest and the largest of a grouped value (by = ...), or
-of the two expressions of a list, with a and b. Every claim's stated text (or its quote) must occur
-in README.md, so a number edited in one place and not the other is caught.
+the measured value by 100, the digits give the rounding (the measured value must round to the stated
+one: within half a unit of its last digit, or `tolerance`; `scale = 100` reads a number written
+without "%" as percentage points), a leading <, <=, >, >= makes it a bound, and a range "a-b"
+compares the smallest and the largest of a grouped value (by = ...), or of the two expressions of a
+list, with a and b. Every claim's stated text (or its quote) must occur in README.md (or the file
+`readme` names), so a number edited in one place and not the other is caught.
 
 The expression language is parsed by `ast` and walked over a whitelist (nothing is eval'd): column
 names, numbers, strings, true/false, pi, inf; + - * / ** and unary minus; == != < <= > >= (chained),
-`in [..]`; and, or, not, or & | ~ (element-wise); row functions abs, sqrt, log, log10, exp, round(x, n),
-isnan, isfinite, paired(x, cond) (x at the robot of the same draw and start in the arm where cond
+`in [..]`; and, or, not, or & | ~ (element-wise); row functions abs, sqrt, log, log10, exp,
+round(x, n), isnan, isfinite, paired(x, cond) (x at the robot of the same draw and start in the arm where cond
 holds: the arms are paired; paired(x, cond, on=[a, b]) pairs the rows equal in columns a and b
 instead); and aggregations mean, median, sum, count, min, max, quantile(x, q),
 nunique, all, any, each taking `where = cond` (a subset) and `by = expr` or `by = [expr, ..]` (one
@@ -328,6 +330,7 @@ class Outcome:
 class ClaimsFile:
     claims: list[Claim]
     reduced: dict  # sweep keys (samples, replicates) of the reduced run that tests check
+    readme: str = "README.md"  # where the stated numbers are written, relative to the study folder
 
 
 _CLAIM_KEYS = ("name", "expr", "stated", "table", "quote", "reduced", "tolerance", "scale")
@@ -338,7 +341,7 @@ def parse_claims(text: str, where: str = CLAIMS_FILE) -> ClaimsFile:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InvalidInputError(f"{where}: not valid TOML ({exc})") from None
-    unknown = set(data) - {"claim", "reduced"}
+    unknown = set(data) - {"claim", "reduced", "readme"}
     if unknown:
         raise InvalidInputError(
             f"{where}: unknown table {sorted(unknown)[0]!r}; it takes [[claim]] and [reduced]"
@@ -382,7 +385,10 @@ def parse_claims(text: str, where: str = CLAIMS_FILE) -> ClaimsFile:
             raise InvalidInputError(
                 f"{where}: reduced.{key} = {value!r}: [reduced] takes samples and replicates (integers)"
             )
-    return ClaimsFile(claims, dict(reduced))
+    readme = data.get("readme", "README.md")
+    if not isinstance(readme, str):
+        raise InvalidInputError(f"{where}: readme = {readme!r}: expected a path relative to the study folder")
+    return ClaimsFile(claims, dict(reduced), readme)
 
 
 def read_claims(study: str | Path) -> ClaimsFile:
@@ -448,10 +454,9 @@ def _normalize(text: str) -> str:
 def check(study: str | Path, data, *, reduced: bool = False) -> list[Outcome]:
     """Every claim of `study` (or, with reduced, those marked reduced) measured on `data`."""
     study = Path(study)
-    claims = read_claims(study).claims
-    if reduced:
-        claims = [c for c in claims if c.reduced]
-    readme_path = study / "README.md"
+    parsed = read_claims(study)
+    claims = [c for c in parsed.claims if c.reduced] if reduced else parsed.claims
+    readme_path = study / parsed.readme
     readme = _normalize(readme_path.read_text()) if readme_path.exists() else ""
     tables = frames(data)
     out = []
