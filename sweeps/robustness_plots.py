@@ -24,6 +24,8 @@ from passwmr.sweep.plots import label as axis_label
 from passwmr.sweep.plots import scale_axis, spacing
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+# u_v is a force and u_w a torque, so the effort's two terms have their own units
+EFFORT_UNIT = r"$\int (u_v^2 + u_w^2)\,dt$ [N$^2$ s + N$^2$ m$^2$ s]"
 SUPERVISOR_STYLE = {"theorem": ("tab:blue", "theorem"), "dwell": ("tab:orange", "dwell")}
 
 
@@ -80,7 +82,7 @@ def noise(data, out: Path) -> None:
     r = data.robots
     channels = (("noise_x", "position noise on x and y [m]"), ("noise_theta", "heading noise [rad]"),
                 ("noise_v", "velocity noise on v and w [m/s, rad/s]"))  # fmt: skip
-    fig, axes = plt.subplots(2, 3, figsize=(16, 8.5), constrained_layout=True, sharey="row")
+    fig, axes = plt.subplots(2, 3, figsize=(18, 8.5), constrained_layout=True, sharey="row")
     for col, (channel, label) in enumerate(channels):
         others = [c for c, _ in channels if c != channel]
         sub = r[(r[others[0]] == 0) & (r[others[1]] == 0)]
@@ -109,8 +111,8 @@ def noise(data, out: Path) -> None:
     axes[1, 0].set_ylabel("median count over the run")
     axes[1, 0].set_yscale("symlog", linthresh=1)
     axes[1, 0].set_ylim(0, None)
-    axes[0, 2].legend(fontsize=7, loc="lower left", ncol=2)
-    axes[1, 2].legend(fontsize=7, loc="upper left")
+    axes[0, 2].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))  # beside: covers no line
+    axes[1, 2].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     fig.suptitle(f"{data.spec.name}: {len(r)} robots, fig4 setup, noise i.i.d. every dt = {data.spec.dt:g} s")
     _save(fig, out / "channels.png")
 
@@ -138,7 +140,7 @@ def saturation(data, out: Path) -> None:
     every = data.spec.t_end / float(r["tau_d"].iloc[0])
     axes[1, 0].axhline(every, color="gray", lw=0.8, ls="--")
     axes[1, 0].text(0, every * 0.93, "a switch every tau_D", fontsize=8, color="gray", va="top")
-    axes[1, 1].set_ylabel(r"median effort $\int |u|^2 dt$")
+    axes[1, 1].set_ylabel("median effort " + EFFORT_UNIT)
     axes[1, 1].set_yscale("log")
     for ax in axes.flat:
         ax.grid(alpha=0.3)
@@ -251,7 +253,7 @@ def baseline(data, out: Path) -> None:
             axes[1, 1].hist(e, bins=edges, histtype="step", ls=style, color=colors[arm], lw=1.4,
                             label=f"{arm}, noise {level:g} m")  # fmt: skip
     axes[1, 1].set_xscale("log")
-    axes[1, 1].set_xlabel(r"control effort $\int (u_v^2 + u_w^2)\,dt$ over the run")
+    axes[1, 1].set_xlabel("control effort over the run " + EFFORT_UNIT)
     axes[1, 1].set_ylabel("robots")
     axes[1, 1].set_title("control effort", fontsize=10)
     axes[1, 1].legend(fontsize=7, loc="upper left")

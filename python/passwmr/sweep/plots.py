@@ -115,9 +115,16 @@ def scale_axis(ax, levels, how: str, which: str = "x") -> None:
         setter("symlog", linthresh=float(levels[levels > 0].min()), linscale=0.6)
     if how != "linear" or len(levels) <= 12:
         shown = levels if len(levels) <= 12 else levels[:: int(np.ceil(len(levels) / 12))]
+        if how != "linear":  # labels at least a factor 1.8 apart, so that none overlap
+            kept = []
+            for v in shown:
+                if v <= 0 or not kept or kept[-1] <= 0 or v / kept[-1] >= 1.8:
+                    kept.append(v)
+            shown = np.asarray(kept)
         axis.set_major_locator(mticker.FixedLocator(shown))
         axis.set_major_formatter(mticker.FixedFormatter([f"{v:.3g}" for v in shown]))
-        axis.set_minor_locator(mticker.NullLocator())
+        axis.set_minor_locator(mticker.FixedLocator(np.setdiff1d(levels, shown)))  # every level ticked
+        axis.set_minor_formatter(mticker.NullFormatter())
 
 
 def broken(at: np.ndarray, *columns: np.ndarray):
@@ -302,6 +309,10 @@ def profile(data: Dataset, x: str, path: Path) -> None:
     axes[1].set_ylabel("time to enter L [s]\n(robots that entered)")
     axes[2].set_ylabel("fraction of robots")
     axes[2].set_ylim(-0.03, 1.03)
+    axes[2].set_title(
+        "not drawn where vacuous: no robot of the bin switched (premise_all), or twice outside L"
+        " (phi_decreasing)", fontsize=8,
+    )  # fmt: skip
     bound = pd.DataFrame({"bin": axis.index, "c": robots["cm_bound"]}).groupby("bin")["c"].median()
     if bound.nunique() > 1:
         twin = axes[2].twinx()
