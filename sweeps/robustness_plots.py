@@ -20,8 +20,8 @@ import pandas as pd
 
 import passwmr
 from passwmr.sweep import load
+from passwmr.sweep.plots import broken, scale_axis, spacing
 from passwmr.sweep.plots import label as axis_label
-from passwmr.sweep.plots import scale_axis, spacing
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 # u_v is a force and u_w a torque, so the effort's two terms have their own units
@@ -123,16 +123,24 @@ def saturation(data, out: Path) -> None:
     names = [f"{v:g}" if v < 1e4 else "none" for v in levels]
     at = np.arange(len(levels))
     fig, axes = plt.subplots(2, 2, figsize=(13, 8.5), constrained_layout=True, sharex=True)
-    for supervisor, (color, name) in SUPERVISOR_STYLE.items():
+
+    def gapped(*columns):
+        # evenly spaced levels, but no line across the unsampled gap from 100 N m to "none" (1e4)
+        lv, *cols = broken(levels, *columns)
+        return (np.interp(lv, levels, at), *cols)
+
+    for i, (supervisor, (color, name)) in enumerate(SUPERVISOR_STYLE.items()):
         g = r[r["supervisor"] == supervisor].groupby("tau_max")
         means = g[["settled", "phi_decreasing"]].mean().reindex(levels)
-        axes[0, 0].plot(at, means["settled"], "o-", color=color, label=f"{name}: settled")
-        axes[0, 0].plot(at, means["phi_decreasing"], "x:", color=color, label=f"{name}: phi_v decreasing")
+        axes[0, 0].plot(*gapped(means["settled"]), "o-", color=color, label=f"{name}: settled")
+        axes[0, 0].plot(*gapped(means["phi_decreasing"]), "x:", color=color, label=f"{name}: phi_v decr.")
         q = g["t_enter"].quantile([0.25, 0.5, 0.75]).unstack().reindex(levels)
-        axes[0, 1].plot(at, q[0.5], "o-", color=color, label=f"{name}: median")
-        axes[0, 1].fill_between(at, q[0.25], q[0.75], color=color, alpha=0.2, label=f"{name}: quartiles")
-        axes[1, 0].plot(at, g["n_switch"].median().reindex(levels), "o-", color=color, label=name)
-        axes[1, 1].plot(at, g["effort"].median().reindex(levels), "o-", color=color, label=name)
+        x, lo, mid, hi = gapped(q[0.25], q[0.5], q[0.75])
+        x = x + (i - 0.5) * 0.1  # the two supervisors' bars side by side
+        axes[0, 1].plot(x, mid, "o-", color=color, label=f"{name}: median, bar: quartiles")
+        axes[0, 1].errorbar(x, mid, yerr=[mid - lo, hi - mid], fmt="none", ecolor=color, capsize=2)
+        axes[1, 0].plot(*gapped(g["n_switch"].median().reindex(levels)), "o-", color=color, label=name)
+        axes[1, 1].plot(*gapped(g["effort"].median().reindex(levels)), "o-", color=color, label=name)
     axes[0, 0].set_ylabel("fraction of robots")
     axes[0, 0].set_ylim(-0.03, 1.03)
     axes[0, 1].set_ylabel("t_enter [s] (robots in L at t_end)")
