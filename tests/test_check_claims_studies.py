@@ -4,8 +4,9 @@ where the claims marked `reduced` (statements that hold for every robot, so for 
 draws; the reduced run's draws are the first of the full run's, as Sobol' points and grid
 replicates are keyed by their index) must hold too.
 
-Run times on the shared 2-core machine (load ~10), measured with --durations: robustness-sampled
-in full ~50 s, robustness-mismatch in full ~80 s; idle, 14 s and 18 s (their READMEs)."""
+Run times measured with --durations on the shared 2-core machine at load ~10 (the whole suite
+running): robustness-sampled in full 44 s, robustness-mismatch in full 70 s (14 s and 18 s idle,
+their READMEs); every reduced run 2-37 s; the whole file 6 min at that load."""
 
 from __future__ import annotations
 
