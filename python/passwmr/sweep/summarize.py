@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from . import check_dt
 from .bounds import CLAIMS
 from .dataset import Dataset, TeamDataset
 
@@ -236,6 +237,11 @@ def summarize(data: Dataset | TeamDataset) -> str:
             lines.append("  no robots finished yet")
             continue
         lines.extend(arm_text(sub, spec.dt, spec.t_end))
+    checked = check_dt.read(data.root)
+    if checked is not None:
+        lines.append("")
+        lines.append("dt check (passwmr check-dt):")
+        lines.extend(check_dt.text(checked))
     lines.append("")
     lines.append(
         f"entered L is measured at t_end = {spec.t_end:g} s (the theorem's limit is t -> inf)."

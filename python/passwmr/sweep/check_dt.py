@@ -1,0 +1,108 @@
+"""How sure a sweep is of its step: a random sample of its robots rerun at dt and at dt/2, and, per
+arm, the share whose status, switch count, settling or any claim flag changes, with the largest
+change of t_enter. RK4's error falls as dt^4, so what changes from dt to dt/2 is what dt decides.
+
+The result is written beside the dataset as DIR/dt-check.parquet (a file the store never touches)
+and `passwmr summarize` prints it when it is there.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..errors import InvalidInputError
+from . import sampling
+from .bounds import bound_columns
+from .dataset import Dataset
+
+FILE = "dt-check.parquet"
+# what must not change with the step: the run's outcome, the count, and each claim's flag
+FLAGS = ("status", "n_switch", "entered", "settled", "at_most_one_inside", "phi_decreasing", "premise_all")
+
+
+def sample_ids(n_robots: int, fraction: float, minimum: int, seed: int) -> np.ndarray:
+    """`fraction` of the robots (at least `minimum`, at most all), drawn without replacement."""
+    k = min(n_robots, max(minimum, math.ceil(fraction * n_robots)))
+    return np.sort(np.random.default_rng(seed).choice(n_robots, size=k, replace=False))
+
+
+def _arm_run(data: Dataset, ids: np.ndarray, arm: int, dt: float, threads) -> pd.DataFrame:
+    from .._simulate import simulate
+
+    spec = data.spec
+    columns = [data.inputs(int(i))[0] for i in ids]
+    robots = {k: np.concatenate([np.atleast_1d(c[k]) for c in columns]) for k in columns[0]}
+    settings = {**spec.settings(arm), "dt": dt}
+    summary = simulate(robots, **settings, log_switches=0, threads=threads).summary
+    a = spec.arm_settings[arm]
+    flags = bound_columns(
+        summary, np.full(len(ids), a.decouple), spec.factor, spec.theta_tol,
+        polar=a.controller == "polar", world=spec.world is not None,
+    )  # fmt: skip
+    return pd.concat([summary.reset_index(drop=True), pd.DataFrame(flags)], axis=1)
+
+
+def check_dt(data: Dataset, *, fraction: float = 0.01, minimum: int = 200, seed: int = 0,
+             threads: int | None = None) -> pd.DataFrame:  # fmt: skip
+    """One row per arm: the sampled robots, the share that changes any of FLAGS (and each flag
+    alone) between dt and dt/2, the largest |t_enter(dt) - t_enter(dt/2)| [s] over robots in L at
+    both, the median and largest energy drift at dt, and the share 'inaccurate' at dt."""
+    if not isinstance(data, Dataset):
+        raise InvalidInputError("check-dt: team sweeps are not supported yet (a robot sweep is needed)")
+    if not 0 < fraction <= 1:
+        raise InvalidInputError(f"fraction = {fraction}: must be in (0, 1]")
+    spec = data.spec
+    ids = sample_ids(spec.n_robots, fraction, minimum, seed)
+    arms = np.concatenate([sampling.ids(spec, int(i), int(i) + 1).arm for i in ids])
+    rows = []
+    for arm in range(len(spec.arms)):
+        mine = ids[arms == arm]
+        if len(mine) == 0:
+            continue
+        coarse = _arm_run(data, mine, arm, spec.dt, threads)
+        fine = _arm_run(data, mine, arm, spec.dt / 2, threads)
+        changed = {f: (coarse[f].to_numpy() != fine[f].to_numpy()) for f in FLAGS}
+        both = np.isfinite(coarse["t_enter"].to_numpy()) & np.isfinite(fine["t_enter"].to_numpy())
+        shift = np.abs(coarse["t_enter"].to_numpy() - fine["t_enter"].to_numpy())[both]
+        drift = coarse["energy_drift"].to_numpy()
+        rows.append({
+            "arm": arm, "arm_name": spec.arm_name(arm), "robots": len(mine), "dt": spec.dt,
+            "changed": float(np.logical_or.reduce(list(changed.values())).mean()),
+            **{f"{f}_changed": float(c.mean()) for f, c in changed.items()},
+            "t_enter_max_change": float(shift.max()) if shift.size else math.nan,
+            "energy_drift_median": float(np.nanmedian(drift)) if np.isfinite(drift).any() else math.nan,
+            "energy_drift_max": float(np.nanmax(drift)) if np.isfinite(drift).any() else math.nan,
+            "inaccurate": float((coarse["status"] == "inaccurate").mean()),
+        })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def write(data: Dataset, table: pd.DataFrame) -> Path:
+    path = Path(data.root) / FILE
+    tmp = path.with_name(path.name + ".tmp")
+    table.to_parquet(tmp, index=False)
+    tmp.replace(path)
+    return path
+
+
+def read(root: str | Path) -> pd.DataFrame | None:
+    path = Path(root) / FILE
+    return pd.read_parquet(path) if path.exists() else None
+
+
+def text(table: pd.DataFrame) -> list[str]:
+    """The lines `check-dt` and `summarize` print."""
+    lines = []
+    for row in table.itertuples():
+        lines.append(
+            f"  {row.arm_name}: {row.robots} robots rerun at dt/2 = {row.dt / 2:g} s: {100 * row.changed:.1f} % "
+            f"change status, n_switch, settled or a claim (n_switch {100 * row.n_switch_changed:.1f} %, "
+            f"settled {100 * row.settled_changed:.1f} %); largest t_enter change {row.t_enter_max_change:.3g} s; "
+            f"energy drift median {row.energy_drift_median:.2g}, max {row.energy_drift_max:.2g}; "
+            f"inaccurate {100 * row.inaccurate:.1f} %"
+        )
+    return lines
