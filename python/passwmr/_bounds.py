@@ -5,17 +5,33 @@ from __future__ import annotations
 import numpy as np
 
 from . import _core
+from ._robots import _numbers
+from .errors import InvalidInputError
+
+# what simulate requires of the same columns (the core's rules, docs/semantics.md)
+_POSITIVE = ("k_v", "delta_o", "delta_m")
 
 
 def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
     """alpha [sin(psi_o - dpsi) - sin(dpsi)] of (15), broadcasting its arguments like numpy.
 
     NaN where delta_m > alpha delta_o (the strip is wider than the level set); a scalar for
-    scalar input.
+    scalar input. The arguments are checked as `simulate` checks those columns: finite, and
+    k_v, delta_o, delta_m > 0; a refusal names the argument, the (flat) index and the value.
     """
-    values = (k_v, theta1, theta2, delta_o, delta_m)
-    args = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in values))
+    names = ("k_v", "theta1", "theta2", "delta_o", "delta_m")
+    values = [_numbers(name, a) for name, a in zip(names, (k_v, theta1, theta2, delta_o, delta_m))]
+    try:
+        args = np.broadcast_arrays(*values)
+    except ValueError as exc:
+        raise InvalidInputError(f"cm_bound: the arguments do not broadcast ({exc})") from None
     shape = args[0].shape
     flat = [np.ascontiguousarray(a.ravel()) for a in args]
+    for name, a in zip(names, flat):
+        bad = ~np.isfinite(a) | ((a <= 0) if name in _POSITIVE else False)
+        if bad.any():
+            i = int(np.argmax(bad))
+            reason = "must be finite" if not np.isfinite(a[i]) else "must be > 0"
+            raise InvalidInputError(f"{name}[{i}] = {a[i]!r}: {reason}")
     out = _core.cm_bound(*flat).reshape(shape)
     return float(out) if out.ndim == 0 else out

@@ -80,10 +80,7 @@ def read_table(robots, columns: tuple[str, ...], required: tuple[str, ...]) -> t
 
     arrays: dict[str, np.ndarray] = {}
     for name, value in items.items():
-        try:
-            arr = np.asarray(value, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"{name}: not numeric ({exc})") from None
+        arr = _numbers(name, value)
         if arr.ndim > 1:
             raise InvalidInputError(f"{name}: expected a scalar or a 1-D array, got shape {arr.shape}")
         arrays[name] = arr
@@ -99,6 +96,34 @@ def read_table(robots, columns: tuple[str, ...], required: tuple[str, ...]) -> t
     if n == 0:
         raise InvalidInputError("robots: no robots (every array is empty)")
     return arrays, n
+
+
+def _numbers(name: str, value) -> np.ndarray:
+    """One column as float64; strings (even "1.5"), complex numbers, dates and times are refused
+    rather than converted, since each conversion would silently change what was meant."""
+    if isinstance(value, (str, bytes)):
+        raise InvalidInputError(f"{name} = {value!r}: expected a number, got a string")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name}: not numeric ({exc})") from None
+    kind = raw.dtype.kind
+    if kind == "O":  # a list or object column: look at what it holds
+        for item in raw.ravel():
+            if isinstance(item, (str, bytes)):
+                raise InvalidInputError(f"{name}: holds the string {item!r}; expected numbers")
+            if isinstance(item, complex):
+                raise InvalidInputError(f"{name}: holds the complex number {item!r}; expected real numbers")
+    elif kind in "USV":
+        raise InvalidInputError(f"{name}: holds strings ({raw.dtype}); expected numbers")
+    elif kind == "c":
+        raise InvalidInputError(f"{name}: holds complex numbers ({raw.dtype}); expected real numbers")
+    elif kind in "Mm":
+        raise InvalidInputError(f"{name}: holds dates or times ({raw.dtype}); expected numbers")
+    try:
+        return raw.astype(np.float64, copy=False)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name}: not numeric ({exc})") from None
 
 
 def to_columns(robots, *, compact: bool = False) -> dict[str, np.ndarray]:

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from .. import _core
+from .._simulate import _STATE_BYTES, _SUMMARY_BYTES, check_output, core_errors, settings
 from ._columns import to_team_columns
 from ._result import TeamResult, build
 
@@ -31,11 +34,20 @@ def simulate_team(
     `graph` is "chain" (springs between consecutive robots) or "complete" (every pair), for both
     phi_bar_v and phi_bar_w. `supervisor` is "theorem" (conditions 1)-3) in p_e space plus the
     dwell tau_d) or "dwell" (condition 3) and the dwell). `threads=None` uses every core; the
-    results do not depend on it. docs/team.md defines every output column.
+    results do not depend on it. docs/team.md defines every output column; the arguments are
+    checked as `passwmr.simulate` checks them (docs/semantics.md, "Limits of a run").
     """
+    args = settings(dt, t_end, decouple, log_switches, record_every, threads)
     columns = to_team_columns(robots)
-    summary, members, switches, trajectory, team_trajectory = _core.simulate_team(
-        columns, str(graph), float(dt), float(t_end), str(supervisor), bool(decouple),
-        int(log_switches), record_every, threads,
+    rows = len(columns["team"])
+    teams = int(np.unique(columns["team"]).size)
+    check_output(
+        teams, args["n_steps"], args["log_switches"], args["record_every"], np.min(columns["tau_d"]),
+        args["dt"], summary=_SUMMARY_BYTES + rows / teams * _STATE_BYTES, states=rows,
     )  # fmt: skip
+    with core_errors():
+        summary, members, switches, trajectory, team_trajectory = _core.simulate_team(
+            columns, str(graph), args["dt"], args["t_end"], str(supervisor), args["decouple"],
+            args["log_switches"], args["record_every"], args["threads"],
+        )  # fmt: skip
     return build(columns, summary, members, switches, trajectory, team_trajectory)
