@@ -94,9 +94,9 @@ def settings(dt, t_end, decouple, log_switches, record_every, threads) -> dict:
     """The run-wide arguments checked and converted, and n_steps; shared with simulate_team."""
     dt, t_end = real("dt", dt), real("t_end", t_end)
     if not (math.isfinite(dt) and dt > 0):
-        raise InvalidInputError(f"dt = {dt!r}: the step must be finite and > 0")
+        raise InvalidInputError(f"dt = {_shown(dt)}: the step must be finite and > 0")
     if not (math.isfinite(t_end) and t_end > 0):
-        raise InvalidInputError(f"t_end = {t_end!r}: the horizon must be finite and > 0")
+        raise InvalidInputError(f"t_end = {_shown(t_end)}: the horizon must be finite and > 0")
     steps = t_end / dt
     if not steps < MAX_STEPS + 0.5:
         raise InvalidInputError(
@@ -131,9 +131,15 @@ def integer(name: str, value, low: int, high: int) -> int:
         if not (math.isfinite(value) and value == int(value)):
             raise InvalidInputError(f"{name} = {value!r}: expected an integer")
     value = int(value)
-    if not low <= value <= high:
-        raise InvalidInputError(f"{name} = {value}: must be in [{low}, {high}]")
+    if value < low:
+        raise InvalidInputError(f"{name} = {value}: must be >= {low}")
+    if value > high:
+        raise InvalidInputError(f"{name} = {value:.4g}: must be <= {high}")
     return value
+
+
+def _shown(x: float) -> str:
+    return "NaN" if math.isnan(x) else repr(x)
 
 
 def check_output(n, n_steps, log_switches, record_every, tau_d, dt, *, summary, states=0) -> None:

@@ -21,6 +21,7 @@ from scipy.special import ndtri
 from ..errors import InvalidInputError
 
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
+MAX_GRID = 10**6  # values of one grid axis or choice: each is written out in the canonical spec
 
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
 _UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
@@ -32,11 +33,14 @@ def number(key: str, value) -> float:
     if isinstance(value, bool):
         raise InvalidInputError(f"{key} = {value!r}: expected a number, got a boolean")
     if isinstance(value, (int, float)):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an integer beyond any float
+            raise InvalidInputError(f"{key} = {value:.3e}: too large for a number") from None
     if isinstance(value, str):
         try:
             return float(_evaluate(ast.parse(value, mode="eval").body))
-        except (SyntaxError, ValueError, ZeroDivisionError) as exc:
+        except (SyntaxError, ValueError, ZeroDivisionError, OverflowError, RecursionError) as exc:
             raise InvalidInputError(
                 f'{key} = "{value}": not a number or an expression of pi ({exc})'
             ) from None
@@ -133,7 +137,7 @@ def parse_entry(key: str, value) -> Entry:
             f"{key}: a table needs dist = one of {', '.join(DISTRIBUTIONS)}, or grid = [values]"
         )
     dist = value["dist"]
-    if dist not in _KEYS:
+    if not isinstance(dist, str) or dist not in _KEYS:
         raise InvalidInputError(
             f"{key}.dist = {_quote(dist)}: unknown distribution; use one of {', '.join(DISTRIBUTIONS)}"
             " (or grid = [values])"
@@ -180,6 +184,8 @@ def _parse_grid(key: str, value: dict) -> Grid:
     num = value["num"]
     if isinstance(num, bool) or not isinstance(num, int) or num < 1:
         raise InvalidInputError(f"{key}.num = {num!r}: must be an integer >= 1")
+    if num > MAX_GRID:
+        raise InvalidInputError(f"{key}.num = {num}: at most {MAX_GRID:,} values on one axis")
     if not (math.isfinite(low) and math.isfinite(high)):
         raise InvalidInputError(f"{key}: low = {low}, high = {high}: must be finite")
     if low > high:
@@ -196,6 +202,8 @@ def _parse_grid(key: str, value: dict) -> Grid:
 def _number_list(key: str, values) -> tuple[float, ...]:
     if not isinstance(values, list) or not values:
         raise InvalidInputError(f"{key} = {values!r}: expected a non-empty list of numbers")
+    if len(values) > MAX_GRID:
+        raise InvalidInputError(f"{key}: {len(values):,} values, more than {MAX_GRID:,}")
     return tuple(number(f"{key}[{i}]", v) for i, v in enumerate(values))
 
 

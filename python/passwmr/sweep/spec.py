@@ -40,6 +40,7 @@ except ModuleNotFoundError:  # Python 3.10
 import numpy as np
 
 from .._robots import COLUMNS, REQUIRED
+from .._simulate import MAX_STEPS
 from .._world import SphereWorld
 from ..errors import InvalidInputError
 from .distributions import Distribution, Entry, Fixed, Grid, number, parse_entry
@@ -304,8 +305,7 @@ def parse(text: str, *, default_name: str = "sweep") -> Spec:
     theta_tol = _positive("bounds.theta_tol", bounds.get("theta_tol", 0.01))
     dt = _positive("sweep.dt", sweep.get("dt", 1e-3))
     t_end = _positive("sweep.t_end", sweep.get("t_end", 30.0))
-    if math.floor(t_end / dt + 0.5) < 1:
-        raise InvalidInputError(f"sweep.t_end = {t_end:g}: less than one step of dt = {dt:g}")
+    _check_steps(dt, t_end)
     spec = Spec(
         name=_string("sweep.name", sweep.get("name", default_name)),
         description=_string("sweep.description", sweep.get("description", "")),
@@ -329,8 +329,58 @@ def parse(text: str, *, default_name: str = "sweep") -> Spec:
         factor=factor,
         theta_tol=theta_tol,
     )
+    _check_size(spec)
     heatmap = _heatmap(data.get("plot", {}), spec)
     return replace(spec, heatmap=heatmap)
+
+
+MAX_ROBOTS = 2**53  # robot ids are noise seeds, which the core takes below 2^53
+MAX_LHS = 1 << 22  # the Latin hypercube is built whole, samples x dimensions floats
+
+
+def _check_size(spec: Spec) -> None:
+    if spec.n_robots >= MAX_ROBOTS:
+        raise InvalidInputError(
+            f"sweep.samples = {spec.samples}: {spec.n_robots:.3g} robots, more than the 2^53 a sweep can number"
+        )
+    if spec.method == "lhs" and spec.samples > MAX_LHS:
+        raise InvalidInputError(
+            f'sweep.samples = {spec.samples}: method = "lhs" builds its whole design in memory, at most'
+            f' {MAX_LHS:,} samples; use "sobol" or "random"'
+        )
+    radius = spec.params.get("radius") or spec.initial.get("radius")
+    if radius is not None and not isinstance(radius, Derived):
+        where = "params" if "radius" in spec.params else "initial"
+        if isinstance(radius, Distribution) and radius.dist == "normal" and radius.b > 0:
+            raise InvalidInputError(
+                f'{where}.radius: dist = "normal" can draw a radius < 0; use uniform or loguniform'
+            )
+        values = {
+            Fixed: lambda e: (e.value,), Grid: lambda e: e.values,
+            Distribution: lambda e: e.values if e.dist == "choice" else (e.a,),
+        }[type(radius)](radius)  # fmt: skip
+        low = min(values)
+        if not low >= 0:
+            raise InvalidInputError(f"{where}.radius = {low:g}: a distance to the goal must be >= 0")
+
+
+def _check_steps(dt: float, t_end: float) -> None:
+    """A whole number of steps, at least one and at most MAX_STEPS: the run ends at n_steps * dt,
+    which must be t_end (to rounding), not somewhere past it."""
+    steps = t_end / dt
+    if not steps < MAX_STEPS + 0.5:
+        raise InvalidInputError(
+            f"sweep.t_end = {t_end:g}: {steps:.3g} steps of dt = {dt:g} per robot, more than the limit of"
+            f" {MAX_STEPS:.0e} (docs/semantics.md, Limits of a run)"
+        )
+    n = math.floor(steps + 0.5)
+    if n < 1:
+        raise InvalidInputError(f"sweep.t_end = {t_end:g}: less than one step of dt = {dt:g}")
+    if abs(n * dt - t_end) > 1e-9 * t_end:
+        raise InvalidInputError(
+            f"sweep.t_end = {t_end:g}: not a whole number of steps of dt = {dt:g} ({steps:.6g}); a run"
+            f" would end at {n} * dt = {n * dt:.12g}: give t_end = {n * dt:.12g}"
+        )
 
 
 def differences(stored: dict, given: dict) -> list[str]:
@@ -341,7 +391,7 @@ def differences(stored: dict, given: dict) -> list[str]:
     )
     out = []
     for key in sorted(set(a) | set(b)):
-        if a.get(key, _ABSENT) != b.get(key, _ABSENT):
+        if _show(a.get(key, _ABSENT)) != _show(b.get(key, _ABSENT)):  # as written: NaN equals NaN
             out.append(f"{key} = {_show(a.get(key, _ABSENT))} there, {_show(b.get(key, _ABSENT))} here")
     return out
 
@@ -350,7 +400,7 @@ _ABSENT = object()
 
 
 def _show(value) -> str:
-    return "(absent)" if value is _ABSENT else _value(value)
+    return "(absent)" if value is _ABSENT else _say(value)
 
 
 def _flatten(data: dict, prefix: str = "") -> dict:
@@ -378,7 +428,7 @@ def _entries(table: str, data: dict, allowed: tuple[str, ...]) -> dict[str, Entr
             derived = _derived(f"{table}.{key}", data[key])
             if derived is not None and table == "initial":
                 raise InvalidInputError(
-                    f"initial.{key} = {_value(data[key])}: an expression of columns belongs in [params]"
+                    f"initial.{key} = {_say(data[key])}: an expression of columns belongs in [params]"
                 )
             entries[key] = derived or parse_entry(f"{table}.{key}", data[key])
     if table == "initial":
@@ -473,11 +523,11 @@ def _heatmap(plot: dict, spec: Spec) -> tuple[str, str] | None:
         return tuple(spec.varied[:2]) if len(spec.varied) >= 2 else None
     axes = plot["heatmap"]
     if not (isinstance(axes, list) and len(axes) == 2 and all(isinstance(a, str) for a in axes)):
-        raise InvalidInputError(f"plot.heatmap = {_value(axes)}: expected two column names")
+        raise InvalidInputError(f"plot.heatmap = {_say(axes)}: expected two column names")
     for a in axes:
         if a not in spec.varied:
             raise InvalidInputError(
-                f"plot.heatmap: {_value(a)} is not a swept column;"
+                f"plot.heatmap: {_say(a)} is not a swept column;"
                 f" the swept ones are {', '.join(spec.varied) or 'none'}"
             )
     if axes[0] == axes[1]:
@@ -496,8 +546,8 @@ def _listed(sweep: dict, key: str, default) -> list:
     values = value if isinstance(value, list) else [value]
     if not values:
         raise InvalidInputError(f"sweep.{key} = []: give at least one")
-    if len(set(values)) != len(values):
-        raise InvalidInputError(f"sweep.{key} = {_value(values)}: listed twice")
+    if len({_say(v) for v in values}) != len(values):
+        raise InvalidInputError(f"sweep.{key} = {_say(values)}: listed twice")
     return values
 
 
@@ -522,7 +572,7 @@ def _positive(key: str, value, *, strict: bool = True) -> float:
 
 def _choice(key: str, value, allowed: tuple[str, ...]) -> str:
     if value not in allowed:
-        raise InvalidInputError(f"{key} = {_value(value)}: expected one of {', '.join(allowed)}")
+        raise InvalidInputError(f"{key} = {_say(value)}: expected one of {', '.join(allowed)}")
     return value
 
 
@@ -549,7 +599,23 @@ def dumps(data: dict) -> str:
 
 
 def _key(key: str) -> str:
-    return key if key.replace("_", "").isalnum() else _value(key)
+    return key if key.isascii() and key.replace("_", "").isalnum() else _value(key)
+
+
+_ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+
+
+def _control(c: str) -> bool:
+    """What a TOML basic string cannot hold as it is: U+0000-U+001F and U+007F."""
+    return ord(c) < 0x20 or ord(c) == 0x7F
+
+
+def _say(value) -> str:
+    """A value as TOML for a message, or its repr where TOML has no form for it (a date, None)."""
+    try:
+        return _value(value)
+    except TypeError:
+        return repr(value)
 
 
 def _value(value) -> str:
@@ -560,8 +626,7 @@ def _value(value) -> str:
     if isinstance(value, float):
         return repr(value)
     if isinstance(value, str):
-        escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
-        return f'"{escaped}"'
+        return '"' + "".join(_ESCAPES.get(c) or (f"\\u{ord(c):04X}" if _control(c) else c) for c in value) + '"'
     if isinstance(value, list):
         return "[" + ", ".join(_value(v) for v in value) + "]"
     if isinstance(value, dict):
