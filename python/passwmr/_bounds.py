@@ -20,18 +20,20 @@ def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
     k_v, delta_o, delta_m > 0; a refusal names the argument, the (flat) index and the value.
     """
     names = ("k_v", "theta1", "theta2", "delta_o", "delta_m")
-    values = [_numbers(name, a) for name, a in zip(names, (k_v, theta1, theta2, delta_o, delta_m))]
+    values = [
+        _numbers(name, a) for name, a in zip(names, (k_v, theta1, theta2, delta_o, delta_m), strict=True)
+    ]
     try:
         args = np.broadcast_arrays(*values)
     except ValueError as exc:
         raise InvalidInputError(f"cm_bound: the arguments do not broadcast ({exc})") from None
     shape = args[0].shape
     flat = [np.ascontiguousarray(a.ravel()) for a in args]
-    for name, a in zip(names, flat):
+    for name, a in zip(names, flat, strict=True):
         bad = ~np.isfinite(a) | ((a <= 0) if name in _POSITIVE else False)
         if bad.any():
             i = int(np.argmax(bad))
             reason = "must be finite" if not np.isfinite(a[i]) else "must be > 0"
-            raise InvalidInputError(f"{name}[{i}] = {a[i]!r}: {reason}")
+            raise InvalidInputError(f"{name}[{i}] = {float(a[i])!r}: {reason}")
     out = _core.cm_bound(*flat).reshape(shape)
     return float(out) if out.ndim == 0 else out

@@ -3,12 +3,25 @@
     DIR/sweep.toml                    the spec in canonical form, and a [run] table (versions, start)
     DIR/robots/part-A-B.parquet       robots A..B-1: ids, inputs, summary and bound columns
     DIR/switches/part-A-B.parquet     their switch log (the first log_switches switches of each)
+    DIR/.passwmr.lock                 while a run writes: its process id and host
+    DIR/damaged/                      parts a resume found damaged or unpaired, moved aside (never deleted)
 
 A chunk is written to a hidden temporary file and renamed into place (switches first, robots
 last), so a reader never sees a partial file and a chunk is finished exactly when its robots part
 exists. Readers that list the directories (pandas, pyarrow, polars, duckdb with `*.parquet`)
 ignore the hidden temporaries. Every part carries the spec and the run metadata in its parquet
-key-value metadata (`passwmr.spec`, `passwmr.run`).
+key-value metadata (`passwmr.spec`, `passwmr.run`), and what it holds (`passwmr.part`: its range
+and row count; a robots part also the row count of its switches part); its pages carry CRC
+checksums.
+
+One run at a time: a run holds an exclusive lock (flock) on DIR/.passwmr.lock from before it
+reads the directory until its last write; a second run is refused, naming the holder's process
+and host. The kernel drops the lock of a process that dies however it dies, so a stale lock file
+is taken over by the next run. On resume, under the lock, every part is verified (readable footer,
+range, row counts, schema, the same spec, the switches part present and of the recorded rows);
+a part that fails is moved to DIR/damaged/ with its partner and its chunk runs again. The store
+touches only the names it writes (`part-<12 digits>-<12 digits>.parquet`, their hidden
+temporaries, sweep.toml, the lock); any other file in DIR is left alone.
 
 A team sweep (team.py; its sweep.toml has a [team] table) has the same layout with teams/ in place
 of robots/ (one row per team), written by the same code (`TeamStore`); `load` reads either kind.
@@ -16,9 +29,12 @@ of robots/ (one row per team), written by the same code (`TeamStore`); `load` re
 
 from __future__ import annotations
 
+import datetime as _dt
+import errno
 import json
 import os
 import re
+import socket
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,73 +43,231 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..errors import InvalidInputError
+from ..errors import DamagedFileError, InvalidInputError, PasswmrError, SweepLockedError
 from . import sampling
 from .spec import Spec, parse
 
 SPEC_FILE = "sweep.toml"
+LOCK_FILE = ".passwmr.lock"
+DAMAGED = "damaged"
+PART_KEY = b"passwmr.part"
 _PART = re.compile(r"^part-(\d{12})-(\d{12})\.parquet$")
+_TMP = re.compile(r"^\.(part-\d{12}-\d{12}\.parquet|sweep\.toml)\.tmp$")
+_OURS = (SPEC_FILE, LOCK_FILE, f".{SPEC_FILE}.tmp")  # files of DIR itself that the store writes
 
 
 def part_name(start: int, stop: int) -> str:
     return f"part-{start:012d}-{stop:012d}.parquet"
 
 
+class Lock:
+    """An exclusive flock on DIR/.passwmr.lock, naming its holder in the file.
+
+    Acquired: the file is ours (after locking, it is checked to still be the file at that path,
+    since a releasing run unlinks it). Released: unlinked, then closed. A dead holder's lock is
+    dropped by the kernel, so its leftover file is simply locked and rewritten."""
+
+    def __init__(self, root: Path):
+        self.root, self.path, self.fd = root, root / LOCK_FILE, None
+
+    def acquire(self) -> Lock:
+        import fcntl
+
+        _make_dir(self.root)
+        while True:
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as exc:
+                raise InvalidInputError(f"{self.root}: cannot write there ({exc.strerror})") from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                holder = os.read(fd, 4096).decode(errors="replace").strip() or "a process starting up"
+                os.close(fd)
+                if exc.errno in (errno.EAGAIN, errno.EACCES):
+                    raise SweepLockedError(
+                        f"{self.root}: another run is writing this sweep ({holder}); wait for it to end"
+                        f" or stop it, then run again (the lock is {self.path})"
+                    ) from None
+                raise PasswmrError(
+                    f"{self.path}: cannot lock ({exc.strerror}); use a local disk for --out"
+                ) from None
+            try:
+                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
+            except FileNotFoundError:
+                same = False
+            if not same:  # unlinked by the run that held it, between our open and our lock
+                os.close(fd)
+                continue
+            now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+            os.ftruncate(fd, 0)
+            os.write(fd, f"pid {os.getpid()} on host {socket.gethostname()}, since {now}\n".encode())
+            self.fd = fd
+            return self
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        try:
+            os.unlink(self.path)
+        except OSError:
+            pass
+        os.close(self.fd)
+        self.fd = None
+
+    def __enter__(self):
+        return self.acquire()
+
+    def __exit__(self, *exc):
+        self.release()
+
+
+def _make_dir(path: Path) -> None:
+    if path.exists() and not path.is_dir():
+        raise InvalidInputError(f"{path}: a file, not a directory; choose another --out")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidInputError(f"{path}: cannot create the directory ({exc.strerror})") from None
+
+
 class Store:
     """Reads and writes the files of one sweep directory."""
+
+    noun, id_column = "robots", "robot"
 
     def __init__(self, root: str | Path):
         self.root = Path(root)
         self.robots_dir = self.root / "robots"
         self.switches_dir = self.root / "switches"
 
+    def lock(self) -> Lock:
+        return Lock(self.root)
+
     def read_spec(self) -> tuple[Spec, dict] | None:
         """The stored spec and run metadata, None for a directory that holds no sweep yet."""
         path = self.root / SPEC_FILE
+        if self.root.exists() and not self.root.is_dir():
+            raise InvalidInputError(f"{self.root}: a file, not a directory; choose another --out")
         if not path.exists():
-            if self.root.exists() and any(self.root.iterdir()):
+            if self.root.exists() and any(p.name not in _OURS for p in self.root.iterdir()):
                 raise InvalidInputError(
                     f"{self.root}: not empty and holds no {SPEC_FILE}; choose another --out"
                 )
             return None
-        text = path.read_text()
+        text = _read_text(path)
         if _is_team(text):
             raise InvalidInputError(f"{self.root} holds a team sweep; use another --out or remove it")
-        return parse(text), _run_table(text)
+        return _parse_stored(path, text, parse), _run_table(text)
 
     def initialize(self, spec: Spec, run: dict) -> None:
-        self.robots_dir.mkdir(parents=True, exist_ok=True)
-        self.switches_dir.mkdir(exist_ok=True)
+        for folder in (self.robots_dir, self.switches_dir):
+            _make_dir(folder)
         if not (self.root / SPEC_FILE).exists():
             _atomic_write(self.root / SPEC_FILE, spec.to_toml(run).encode())
 
     def clean(self) -> None:
-        """Drop temporaries of an interrupted write and switch parts whose robots part is missing."""
+        """Drop the temporaries of an interrupted write (only their exact names: under the lock no
+        other run is writing one)."""
         for folder in (self.robots_dir, self.switches_dir):
-            for path in folder.glob(".*.tmp"):
-                path.unlink()
-        finished = {p.name for p in self.robots_dir.glob("part-*.parquet")}
-        for path in self.switches_dir.glob("part-*.parquet"):
-            if path.name not in finished:
-                path.unlink()
+            for path in folder.iterdir() if folder.is_dir() else ():
+                if _TMP.match(path.name):
+                    path.unlink()
 
-    def finished(self) -> list[tuple[int, int]]:
+    def repair(self, total: int, meta: dict, schemas: tuple[pa.Schema, pa.Schema] | None) -> list[str]:
+        """Verify every part and move aside (to DIR/damaged/) what fails, its partner with it; return
+        one line per part moved. Run under the lock, after `clean`.
+
+        A robots part passes if its footer reads, its range lies in 0..total and overlaps no part
+        kept before it, its rows are its range, its schema is `schemas[0]`, it was written for this
+        spec, and its switches part passes the same (schema `schemas[1]`, the rows recorded in the
+        robots part). A switches part without its robots part is moved too."""
+        moved = []
+        kept_until = 0
+        for a, b, name in self._parts(self.robots_dir):
+            problem = None
+            if not (a < b <= total):
+                problem = f"robots {a}..{b - 1} are not all in this sweep of {total}"
+            elif a < kept_until:
+                problem = f"overlaps a part kept before it (up to {kept_until - 1})"
+            problem = problem or self._verify(name, b - a, meta, schemas)
+            if problem:
+                moved += self._move_aside(name, problem)
+            else:
+                kept_until = b
+        robots = {name for _, _, name in self._parts(self.robots_dir)}
+        for _, _, name in self._parts(self.switches_dir):
+            if name not in robots:
+                moved += self._move_aside(
+                    name, f"its {self.noun} part is missing", folders=(self.switches_dir,)
+                )
+        return moved
+
+    def _verify(self, name: str, rows: int, meta: dict, schemas) -> str | None:
+        main = _footer(self.robots_dir / name)
+        if isinstance(main, str):
+            return main
+        info = _part_info(main)
+        if main.num_rows != rows or info.get("rows", rows) != rows:
+            return f"{main.num_rows} rows for a range of {rows}"
+        if main.metadata.get(b"passwmr.spec") != meta[b"passwmr.spec"]:
+            return "written for another spec"
+        if schemas and not _same_schema(main.schema.to_arrow_schema(), schemas[0]):
+            return "its columns differ from this sweep's"
+        partner = self.switches_dir / name
+        if not partner.exists():
+            return f"its switches part {partner} is missing"
+        switches = _footer(partner)
+        if isinstance(switches, str):
+            return f"its switches part: {switches}"
+        if "switches" in info and switches.num_rows != info["switches"]:
+            return f"its switches part has {switches.num_rows} rows, {info['switches']} were written"
+        if schemas and not _same_schema(switches.schema.to_arrow_schema(), schemas[1]):
+            return "its switches part's columns differ from this sweep's"
+        return None
+
+    def _move_aside(self, name: str, problem: str, folders=None) -> list[str]:
         out = []
-        for path in self.robots_dir.glob("part-*.parquet"):
+        for folder in folders or (self.robots_dir, self.switches_dir):
+            path = folder / name
+            if not path.exists():
+                continue
+            target_dir = self.root / DAMAGED / folder.name
+            _make_dir(target_dir)
+            target, i = target_dir / name, 0
+            while target.exists():
+                i += 1
+                target = target_dir / f"{name}.{i}"
+            os.replace(path, target)
+            out.append(f"{path} -> {target}: {problem}")
+        return out
+
+    def _parts(self, folder: Path) -> list[tuple[int, int, str]]:
+        out = []
+        for path in folder.iterdir() if folder.is_dir() else ():
             match = _PART.match(path.name)
             if match:
-                out.append((int(match[1]), int(match[2])))
+                out.append((int(match[1]), int(match[2]), path.name))
         return sorted(out)
+
+    def finished(self) -> list[tuple[int, int]]:
+        return [(a, b) for a, b, _ in self._parts(self.robots_dir)]
 
     def write(self, start: int, stop: int, robots: pd.DataFrame, switches: pd.DataFrame, meta: dict) -> None:
         name = part_name(start, stop)
-        _write_parquet(self.switches_dir / name, switches, meta)
-        _write_parquet(self.robots_dir / name, robots, meta)
+        part = {"start": start, "stop": stop}
+        _write_parquet(
+            self.switches_dir / name, switches, {**meta, PART_KEY: _json({**part, "rows": len(switches)})}
+        )
+        info = {**part, "rows": len(robots), "switches": len(switches)}
+        _write_parquet(self.robots_dir / name, robots, {**meta, PART_KEY: _json(info)})
 
 
 class TeamStore(Store):
     """The files of a team sweep: the parts of teams/ play the role of robots/ (a chunk is finished
     exactly when its teams part exists), and sweep.toml holds a team spec."""
+
+    noun, id_column = "teams", "team"
 
     def __init__(self, root: str | Path):
         super().__init__(root)
@@ -101,16 +275,30 @@ class TeamStore(Store):
 
     def read_spec(self):
         path = self.root / SPEC_FILE
-        if path.exists() and not _is_team(path.read_text()):
+        if not path.exists() or self.root.is_file():
+            return super().read_spec()  # None, or the refusal of a non-empty directory or a file
+        text = _read_text(path)
+        if not _is_team(text):
             raise InvalidInputError(
                 f"{self.root} holds a sweep of single robots; use another --out or remove it"
             )
-        if not path.exists():
-            return super().read_spec()  # None, or the refusal of a non-empty directory
         from .team import parse as parse_team
 
-        text = path.read_text()
-        return parse_team(text), _run_table(text)
+        return _parse_stored(path, text, parse_team), _run_table(text)
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DamagedFileError(f"{path}: cannot be read ({_line(exc)})") from None
+
+
+def _parse_stored(path: Path, text: str, parser):
+    try:
+        return parser(text)
+    except InvalidInputError as exc:
+        raise DamagedFileError(f"{path}: not a spec passwmr can read ({exc})") from None
 
 
 def _is_team(text: str) -> bool:
@@ -126,18 +314,71 @@ def metadata(spec: Spec, run: dict) -> dict[bytes, bytes]:
     }
 
 
+def schemas(robots: pd.DataFrame, switches: pd.DataFrame) -> tuple[pa.Schema, pa.Schema]:
+    """The arrow schemas the parts of these two tables get (what `repair` compares against)."""
+    return tuple(pa.Schema.from_pandas(f, preserve_index=False).remove_metadata() for f in (robots, switches))
+
+
+def _same_schema(a: pa.Schema, b: pa.Schema) -> bool:
+    def plain(schema):  # string and large_string are one kind (pandas versions differ on it)
+        return [(f.name, str(f.type).replace("large_", "")) for f in schema]
+
+    return plain(a) == plain(b)
+
+
+def _footer(path: Path):
+    """The parquet footer of a part, or a one-line reason why it cannot be read."""
+    try:
+        return pq.read_metadata(path)
+    except (OSError, pa.ArrowException) as exc:
+        return f"unreadable ({_line(exc)})"
+
+
+def _part_info(footer) -> dict:
+    try:
+        return json.loads((footer.metadata or {}).get(PART_KEY, b"{}"))
+    except ValueError:
+        return {}
+
+
+def _json(data: dict) -> bytes:
+    return json.dumps(data, sort_keys=True).encode()
+
+
+def _line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
 def _write_parquet(path: Path, frame: pd.DataFrame, meta: dict) -> None:
     table = pa.Table.from_pandas(frame, preserve_index=False)
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
     tmp = path.with_name(f".{path.name}.tmp")
-    pq.write_table(table, tmp, compression="zstd")
-    _atomic_rename(tmp, path)
+    try:
+        pq.write_table(table, tmp, compression="zstd", write_page_checksum=True)
+        _atomic_rename(tmp, path)
+    except OSError as exc:
+        _write_failed(tmp, path, exc)
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(data)
-    _atomic_rename(tmp, path)
+    try:
+        tmp.write_bytes(data)
+        _atomic_rename(tmp, path)
+    except OSError as exc:
+        _write_failed(tmp, path, exc)
+
+
+def _write_failed(tmp: Path, path: Path, exc: OSError):
+    try:
+        tmp.unlink()
+    except OSError:
+        pass
+    raise PasswmrError(
+        f"{path}: cannot write ({exc.strerror or _line(exc)}); what was written before is kept: make room"
+        " (or fix the permissions) and run the same command again to resume"
+    ) from None
 
 
 def _atomic_rename(tmp: Path, path: Path) -> None:
@@ -172,12 +413,25 @@ class Dataset:
         # every setting of the arm: supervisor, decouple, controller and the world
         return sampling.simulate_inputs(cols), self.spec.settings(int(where.arm[0]))
 
-    def rerun(self, robot: int, *, log_switches: int = 10_000, record_every: int | None = None):
-        """Simulate one robot of the sweep again, e.g. to look at a violation `summarize` names."""
+    def rerun(self, robot: int, *, log_switches: int | None = None, record_every: int | None = None):
+        """Simulate one robot of the sweep again, e.g. to look at a violation `summarize` names.
+
+        The result is numbered as in the sweep (the summary's index and the `robot` columns are
+        `robot`); `log_switches=None` logs every switch (as many as the sweep counted)."""
         from .._simulate import simulate
 
+        robot = int(robot)
         robots, settings = self.inputs(robot)
-        return simulate(robots, **settings, log_switches=log_switches, record_every=record_every)
+        if log_switches is None:
+            log_switches = _switch_count(self.robots, "robot", robot, settings["t_end"] / settings["dt"])
+        result = simulate(robots, **settings, log_switches=log_switches, record_every=record_every)
+        return _renumbered(result, "robot", robot, ("switches", "trajectory"))
+
+    def __repr__(self) -> str:
+        return _repr(self, "robots", self.robots, self.spec.n_robots, self.spec.arm_name)
+
+    def _repr_html_(self) -> str:
+        return _repr_html(self, "robots", self.robots, self.spec.n_robots, self.spec.arm_name)
 
 
 @dataclass(frozen=True)
@@ -209,48 +463,146 @@ class TeamDataset:
         }
         return members(self.spec, where, cols), settings
 
-    def rerun(self, team: int, *, log_switches: int = 10_000, record_every: int | None = None):
-        """Simulate one team of the sweep again, e.g. to look at a violation `summarize` names."""
+    def rerun(self, team: int, *, log_switches: int | None = None, record_every: int | None = None):
+        """Simulate one team of the sweep again, e.g. to look at a violation `summarize` names;
+        `log_switches=None` logs every switch (as many as the sweep counted)."""
         from ..team import simulate_team
 
+        team = int(team)
         robots, settings = self.inputs(team)
+        if log_switches is None:
+            log_switches = _switch_count(self.teams, "team", team, settings["t_end"] / settings["dt"])
         return simulate_team(robots, **settings, log_switches=log_switches, record_every=record_every)
+
+    def __repr__(self) -> str:
+        return _repr(self, "teams", self.teams, self.spec.n_teams, self._arm_name)
+
+    def _repr_html_(self) -> str:
+        return _repr_html(self, "teams", self.teams, self.spec.n_teams, self._arm_name)
+
+    def _arm_name(self, arm: int) -> str:
+        from .team import arm_name
+
+        return arm_name(self.spec, arm)
+
+
+def _switch_count(frame: pd.DataFrame, column: str, key: int, steps: float) -> int:
+    """The switch count the sweep stored for one robot (or team): what a rerun must log to keep
+    them all; every step's worth when that row is not in the dataset yet."""
+    ids = frame[column].to_numpy()
+    at = int(np.searchsorted(ids, key))
+    if at < len(ids) and ids[at] == key:
+        return int(frame["n_switch"].iloc[at])
+    return int(steps + 0.5)
+
+
+def _renumbered(result, column: str, key: int, tables: tuple[str, ...]):
+    result.summary.index = pd.Index([key], name=column)
+    for name in tables:
+        table = getattr(result, name)
+        if table is not None:
+            table[column] = np.full(len(table), key, dtype=table[column].dtype)
+    return result
+
+
+def _arm_rows(frame: pd.DataFrame, arm_name) -> list[dict]:
+    """Per arm of the rows there: counts, ok, settled, and violations of Theorem 1's claims where
+    it applies (hypotheses hold and every switch met 1)-2))."""
+    from .bounds import CLAIMS
+
+    rows = []
+    for arm, sub in frame.groupby("arm", sort=True):
+        applies = sub["hypothesis_ok"].to_numpy() & sub["premise_all"].to_numpy()
+        claims = [c for c in CLAIMS if c in sub]
+        violated = (
+            ~np.logical_and.reduce([sub[c].to_numpy() for c in claims])
+            if claims
+            else np.zeros(len(sub), bool)
+        )
+        rows.append({
+            "arm": int(arm), "name": arm_name(int(arm)), "rows": len(sub),
+            "ok": int((sub["status"] == "ok").sum()), "settled": int(sub["settled"].sum()),
+            "theorem applies": int(applies.sum()), "claims violated": int((applies & violated).sum()),
+        })  # fmt: skip
+    return rows
+
+
+def _repr(data, noun: str, frame: pd.DataFrame, total: int, arm_name) -> str:
+    state = "complete" if len(frame) == total else "INCOMPLETE"
+    arms = "; ".join(
+        f"arm {r['arm']} {r['name']}: ok {r['ok']}, settled {r['settled']},"
+        f" claims violated {r['claims violated']} of {r['theorem applies']}"
+        for r in _arm_rows(frame, arm_name)
+    )
+    head = f"{type(data).__name__} {data.root}: {data.spec.name!r}, {len(frame)} of {total} {noun} ({state})"
+    return f"<{head}; {arms}>"
+
+
+def _repr_html(data, noun: str, frame: pd.DataFrame, total: int, arm_name) -> str:
+    from html import escape
+
+    state = "complete" if len(frame) == total else "<b>INCOMPLETE</b>"
+    rows = _arm_rows(frame, arm_name)
+    head = ["arm", noun, "ok", "settled", "theorem applies", "claims violated"]
+    body = "".join(
+        "<tr>" + f"<td>{r['arm']}: {escape(r['name'])}</td>" + "".join(
+            f"<td>{r[k]}</td>" for k in ("rows", "ok", "settled", "theorem applies", "claims violated")
+        ) + "</tr>"
+        for r in rows
+    )  # fmt: skip
+    return (
+        f"<p><b>{type(data).__name__}</b> <code>{escape(str(data.root))}</code>:"
+        f" {escape(data.spec.name)}, {len(frame)} of {total} {noun}, {state}</p>"
+        "<table><tr>" + "".join(f"<th>{h}</th>" for h in head) + f"</tr>{body}</table>"
+    )
 
 
 def load(root: str | Path) -> Dataset | TeamDataset:
     """Read the sweep in directory `root` (finished chunks only, if it is still running); a team
-    sweep gives a TeamDataset."""
+    sweep gives a TeamDataset. A part that cannot be read (or its switches part missing) raises
+    DamagedFileError naming the file."""
     path = Path(root) / SPEC_FILE
-    if path.exists() and _is_team(path.read_text()):
-        return _load_teams(TeamStore(root))
-    store = Store(root)
-    if not (store.root / SPEC_FILE).exists():
-        raise InvalidInputError(f"{store.root}: no {SPEC_FILE}; not a sweep directory")
+    if not path.is_file():
+        raise InvalidInputError(f"{Path(root)}: no {SPEC_FILE}; not a sweep directory")
+    team = _is_team(_read_text(path))
+    store = TeamStore(root) if team else Store(root)
     spec, run = store.read_spec()
     parts = store.finished()
     if not parts:
         raise InvalidInputError(f"{store.root}: no finished chunk yet")
-    robots = _read(store.robots_dir, parts).sort_values("robot", kind="stable", ignore_index=True)
-    switches = _read(store.switches_dir, parts).sort_values(["robot", "i"], kind="stable", ignore_index=True)
-    if not np.array_equal(robots["robot"].to_numpy(), np.unique(robots["robot"].to_numpy())):
-        raise InvalidInputError(
-            f"{store.root}/robots: a robot appears twice; the directory was tampered with"
+    key = store.id_column
+    main = _read(store.robots_dir, parts, key).sort_values(key, kind="stable", ignore_index=True)
+    switches = _read(store.switches_dir, parts, None).sort_values(
+        [key, "i"], kind="stable", ignore_index=True
+    )
+    if not np.array_equal(main[key].to_numpy(), np.unique(main[key].to_numpy())):
+        raise DamagedFileError(
+            f"{store.robots_dir}: a {key} appears twice (overlapping parts); run the sweep's command again"
+            " to move the extra parts to damaged/"
         )
-    return Dataset(store.root, spec, run, robots, switches)
+    if team:
+        return TeamDataset(store.root, spec, run, main, switches)
+    return Dataset(store.root, spec, run, main, switches)
 
 
-def _load_teams(store: TeamStore) -> TeamDataset:
-    spec, run = store.read_spec()
-    parts = store.finished()
-    if not parts:
-        raise InvalidInputError(f"{store.root}: no finished chunk yet")
-    teams = _read(store.robots_dir, parts).sort_values("team", kind="stable", ignore_index=True)
-    switches = _read(store.switches_dir, parts).sort_values(["team", "i"], kind="stable", ignore_index=True)
-    if not np.array_equal(teams["team"].to_numpy(), np.unique(teams["team"].to_numpy())):
-        raise InvalidInputError(f"{store.robots_dir}: a team appears twice; the directory was tampered with")
-    return TeamDataset(store.root, spec, run, teams, switches)
-
-
-def _read(folder: Path, parts: list[tuple[int, int]]) -> pd.DataFrame:
-    tables = [pq.read_table(folder / part_name(a, b)) for a, b in parts]
+def _read(folder: Path, parts: list[tuple[int, int]], key: str | None) -> pd.DataFrame:
+    tables = []
+    for a, b in parts:
+        path = folder / part_name(a, b)
+        try:
+            table = pq.read_table(path, page_checksum_verification=True)
+        except FileNotFoundError:
+            raise DamagedFileError(
+                f"{path}: missing (its partner part exists); run the sweep's command again to rerun the chunk"
+            ) from None
+        except (OSError, pa.ArrowException) as exc:
+            raise DamagedFileError(
+                f"{path}: damaged, cannot be read ({_line(exc)}); run the sweep's command again: it moves"
+                " the part to damaged/ and reruns its chunk"
+            ) from None
+        if key is not None and table.num_rows != b - a:
+            raise DamagedFileError(
+                f"{path}: {table.num_rows} rows for {key}s {a}..{b - 1}; run the sweep's command again"
+            )
+        tables.append(table)
     return pa.concat_tables(tables).to_pandas()

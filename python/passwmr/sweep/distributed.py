@@ -68,11 +68,23 @@ def run(
         raise InvalidInputError(f"threads = {threads}: must be >= 1")
     if in_flight is not None and in_flight < 1:
         raise InvalidInputError(f"in_flight = {in_flight}: must be >= 1")
-    ready = runner.plan(spec, out, chunk=chunk)  # validated here, before any cluster starts
-    if not ready.todo:
-        return runner.write(ready, [], progress=progress, stream=stream)
-    with connect(cluster) as client, closing(_computed(client, ready, threads, in_flight)) as chunks:
-        return runner.write(ready, chunks, progress=progress, stream=stream)
+    with runner.plan(spec, out, chunk=chunk) as ready:  # validated and locked before any cluster starts
+        if not ready.todo:
+            return runner.write(ready, [], progress=progress, stream=stream)
+        try:
+            with connect(cluster) as client, closing(_computed(client, ready, threads, in_flight)) as chunks:
+                return runner.write(ready, chunks, progress=progress, stream=stream)
+        except PasswmrError:
+            raise
+        except Exception as exc:  # the scheduler lost, the futures cancelled, the connection closed
+            if not _lost(exc):
+                raise
+            done = len(ready.store.finished())
+            raise PasswmrError(
+                f"the Dask cluster stopped answering ({type(exc).__name__}: {_one_line(exc)}); the"
+                f" {done} finished chunks are kept in {ready.store.root}: run the same command again"
+                " (against a running scheduler) to finish"
+            ) from None
 
 
 @contextmanager
@@ -164,6 +176,8 @@ def _computed(client, ready: runner.Plan, threads: int | None, in_flight: int | 
         top_up()
         for future, result in finished:
             _, a, b = pending[future.key]
+            if future.status == "cancelled" or isinstance(result, BaseException):
+                raise _Lost(f"robots {a}..{b - 1}: the task was {future.status} ({_one_line(result)})")
             if future.status == "error":  # left in `pending`, so released below like the rest
                 _, exc, traceback = result
                 if isinstance(exc, distributed.KilledWorker):
@@ -181,7 +195,28 @@ def _computed(client, ready: runner.Plan, threads: int | None, in_flight: int | 
             top_up()
     finally:  # stopped early (an error, Ctrl-C): drop what is still queued or running
         if pending:
-            client.cancel([future for future, _, _ in pending.values()])
+            try:
+                client.cancel([future for future, _, _ in pending.values()])
+            except Exception:  # the scheduler may be gone: nothing is left to cancel
+                pass
+
+
+class _Lost(Exception):
+    """A chunk's future came back cancelled: the scheduler forgot it (restarted, killed) or
+    another client cancelled it."""
+
+
+def _lost(exc: BaseException) -> bool:
+    """Whether an exception out of the cluster means the cluster is gone or dropped our tasks."""
+    if isinstance(exc, (_Lost, OSError, TimeoutError)):
+        return True
+    names = {cls.__name__ for cls in type(exc).__mro__}
+    return bool(names & {"CancelledError", "FutureCancelledError", "CommClosedError", "StreamClosedError"})
+
+
+def _one_line(exc) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else type(exc).__name__
 
 
 def _check_versions(run: dict, remote: dict, host: str) -> None:

@@ -21,19 +21,20 @@ from __future__ import annotations
 
 import datetime as _dt
 import re
+import sys
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
 import scipy
 
 from .._core import __version__
-from .._simulate import simulate
-from ..errors import InvalidInputError
+from .._simulate import MAX_THREADS, integer, simulate
+from ..errors import InvalidInputError, compact_numbers
 from . import sampling
 from .bounds import bound_columns
-from .dataset import Store, metadata
+from .dataset import Lock, Store, metadata, schemas
 from .progress import Progress
 from .spec import POSITION, Spec, differences
 
@@ -41,6 +42,7 @@ ID_COLUMNS = (
     "robot", "sample", "draw", "grid_point", "replicate", "arm", "supervisor", "decouple", "controller",
 )  # fmt: skip
 _VALIDATE_CHUNK = 1 << 16
+_MAX_CHUNK = 1 << 24  # robots per part
 _CORE_MESSAGE = re.compile(r"^(\w+)\[(\d+)\] = ")
 
 
@@ -51,42 +53,70 @@ def versions() -> dict[str, str]:
 
 @dataclass(frozen=True)
 class Plan:
-    """A sweep directory made ready: the spec checked against it, and the chunks still to run."""
+    """A sweep directory made ready: the spec checked against it, and the chunks still to run.
+
+    It holds the directory's lock (dataset.Lock) until closed: use it as a context manager."""
 
     spec: Spec
     store: Store
     run: dict  # the [run] table of sweep.toml: versions, seed, start
     meta: dict[bytes, bytes]  # the key-value metadata of every part
     todo: list[tuple[int, int]]
+    lock: Lock | None = None
+    moved: tuple[str, ...] = ()  # parts found damaged and moved to DIR/damaged/, one line each
 
     @property
     def done(self) -> int:
         """Robots finished by earlier runs."""
         return self.spec.n_robots - sum(b - a for a, b in self.todo)
 
+    def close(self) -> None:
+        if self.lock is not None:
+            self.lock.release()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
 
 def plan(spec: Spec, out, *, chunk: int = 1024, threads: int | None = None) -> Plan:
-    """Steps 1 and 2 of the module docstring, then the chunks not yet finished, in robot order."""
-    if chunk < 1:
-        raise InvalidInputError(f"chunk = {chunk}: must be >= 1")
+    """Steps 1 and 2 of the module docstring, then the chunks not yet finished, in robot order;
+    the plan holds the directory's lock until closed."""
+    chunk = integer("chunk", chunk, 1, _MAX_CHUNK)
     store = Store(out)
-    run_meta, todo = prepare(spec, store, spec.n_robots, chunk, lambda: validate(spec, threads=threads))
-    return Plan(spec, store, run_meta, metadata(spec, run_meta), todo)
+    probe = replace(spec, t_end=spec.dt)  # one step of robot 0: the schema of every part
+    ready = prepare(
+        spec, store, spec.n_robots, chunk, lambda: validate(spec, threads=threads),
+        lambda: schemas(*simulate_chunk(probe, 0, 1, threads=threads)),
+    )  # fmt: skip
+    return Plan(spec, store, *ready)
 
 
-def prepare(spec, store, total: int, chunk: int, check) -> tuple[dict, list[tuple[int, int]]]:
-    """What every plan does, for robots or teams: refuse a store holding another sweep, `check()`
-    the whole design, record the spec, and list the unfinished chunks of `total` items."""
-    stored = store.read_spec()
-    if stored is not None:
-        _refuse_other(store, spec, *stored)
-    check()
-    run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
-    store.initialize(spec, run_meta)
-    store.clean()
-    gaps = _gaps(store.finished(), total)
+def prepare(spec, store, total: int, chunk: int, check, probe) -> tuple:
+    """What every plan does, for robots or teams, under the directory's lock: refuse a store
+    holding another sweep, `check()` the whole design, record the spec, verify the parts there
+    (moving damaged ones aside; `probe()` gives the schemas of the two tables), and list the
+    unfinished chunks of `total` items. Returns (run, meta, todo, lock, moved)."""
+    store.read_spec()  # a file or a foreign directory is refused before the lock is made in it
+    lock = store.lock().acquire()
+    try:
+        stored = store.read_spec()
+        if stored is not None:
+            _refuse_other(store, spec, *stored)
+        check()
+        run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
+        meta = metadata(spec, run_meta)
+        store.initialize(spec, run_meta)
+        store.clean()
+        moved = store.repair(total, meta, probe() if store.finished() else None)
+        gaps = _gaps(store.finished(), total)
+    except BaseException:
+        lock.release()
+        raise
     todo = [(a, min(a + chunk, stop)) for start, stop in gaps for a in range(start, stop, chunk)]
-    return run_meta, todo
+    return run_meta, meta, todo, lock, tuple(moved)
 
 
 def write(
@@ -95,6 +125,7 @@ def write(
     """Write each (start, stop, robots, switches) as it comes, with the progress line; the one writer of
     a sweep, whichever way its chunks were computed."""
     spec = plan.spec
+    report_moved(plan.moved, stream)
     bar = Progress(spec.n_robots, plan.done, label=spec.name, stream=stream) if progress else None
     for a, b, robots, switches in chunks:
         plan.store.write(a, b, robots, switches, plan.meta)
@@ -103,6 +134,12 @@ def write(
     if bar:
         bar.close()
     return plan.store
+
+
+def report_moved(moved, stream=None) -> None:
+    """Say which parts a resume moved to DIR/damaged/ (their chunks run again)."""
+    for line in moved:
+        print(f"note: moved aside, its chunk runs again: {line}", file=stream or sys.stderr)
 
 
 def run(
@@ -115,10 +152,11 @@ def run(
     stream=None,
 ) -> Store:
     """Run (or finish) `spec` into directory `out`; returns the Store of the finished sweep."""
-    ready = plan(spec, out, chunk=chunk, threads=threads)
-    design = sampling.Design(spec)
-    chunks = ((a, b, *simulate_chunk(spec, a, b, design, threads=threads)) for a, b in ready.todo)
-    return write(ready, chunks, progress=progress, stream=stream)
+    threads = None if threads is None else integer("threads", threads, 1, MAX_THREADS)
+    with plan(spec, out, chunk=chunk, threads=threads) as ready:
+        design = sampling.Design(spec)
+        chunks = ((a, b, *simulate_chunk(spec, a, b, design, threads=threads)) for a, b in ready.todo)
+        return write(ready, chunks, progress=progress, stream=stream)
 
 
 def simulate_chunk(
@@ -187,7 +225,7 @@ def validate(spec: Spec, *, threads: int | None = None) -> None:
 def _named(
     spec: Spec, exc: InvalidInputError, where: sampling.Ids, mask, supervisor: str
 ) -> InvalidInputError:
-    message = str(exc)
+    message = compact_numbers(str(exc))
     if message.startswith("world."):  # a setting of the [world] table, named by the core
         return InvalidInputError(message)
     match = _CORE_MESSAGE.match(message)
@@ -195,6 +233,8 @@ def _named(
         return InvalidInputError(f"spec: {message}")
     column, index = match[1], int(match[2])
     robot = int(where.robot[mask][index])
+    # the core's index is the row of this arm's batch: name the robot by its id, as `at` does
+    message = f"{column}[{robot}] = " + message[match.end() :]
     sample, replicate = int(where.sample[mask][index]), int(where.replicate[mask][index])
     at = f"robot {robot} (sample {sample}, replicate {replicate})"
     if column == "c_m" and column not in spec.params and spec.world is not None:

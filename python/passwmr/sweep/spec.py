@@ -341,7 +341,7 @@ MAX_LHS = 1 << 22  # the Latin hypercube is built whole, samples x dimensions fl
 def _check_size(spec: Spec) -> None:
     if spec.n_robots >= MAX_ROBOTS:
         raise InvalidInputError(
-            f"sweep.samples = {spec.samples}: {spec.n_robots:.3g} robots, more than the 2^53 a sweep can number"
+            f"sweep.samples = {spec.samples}: {spec.n_robots:.3g} robots, more than the 2^53 a sweep numbers"
         )
     if spec.method == "lhs" and spec.samples > MAX_LHS:
         raise InvalidInputError(
@@ -626,7 +626,8 @@ def _value(value) -> str:
     if isinstance(value, float):
         return repr(value)
     if isinstance(value, str):
-        return '"' + "".join(_ESCAPES.get(c) or (f"\\u{ord(c):04X}" if _control(c) else c) for c in value) + '"'
+        escaped = (_ESCAPES.get(c) or (f"\\u{ord(c):04X}" if _control(c) else c) for c in value)
+        return '"' + "".join(escaped) + '"'
     if isinstance(value, list):
         return "[" + ", ".join(_value(v) for v in value) + "]"
     if isinstance(value, dict):

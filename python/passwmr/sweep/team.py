@@ -50,14 +50,15 @@ import numpy as np
 import pandas as pd
 
 from .._bounds import cm_bound
-from ..errors import InvalidInputError
+from .._simulate import MAX_THREADS, integer
+from ..errors import InvalidInputError, compact_numbers
 from ..team import simulate_team
 from ..team._columns import TEAM_LEVEL
 from . import sampling
-from .dataset import TeamStore, metadata
+from .dataset import Lock, TeamStore, schemas
 from .distributions import Distribution, Entry, Fixed, Grid, parse_entry
 from .progress import Progress
-from .runner import prepare
+from .runner import prepare, report_moved
 from .spec import Spec, dumps, read_file, tomllib
 from .spec import _refuse_unknown as refuse_unknown
 from .spec import parse as parse_sweep
@@ -488,20 +489,39 @@ class Plan:
     run: dict  # the [run] table of sweep.toml
     meta: dict[bytes, bytes]
     todo: list[tuple[int, int]]
+    lock: Lock
+    moved: tuple[str, ...]  # parts found damaged and moved to DIR/damaged/
     sizes: np.ndarray  # robots per team, by team id
 
     def robots(self, start: int, stop: int) -> int:
         return int(self.sizes[start:stop].sum())
 
+    def close(self) -> None:
+        self.lock.release()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
 
 def plan(spec: TeamSpec, out, *, chunk: int = 64, threads: int | None = None) -> Plan:
     """As runner.plan: refuse a directory holding another sweep, validate every team through the core
-    for one step, then list the chunks (of `chunk` teams) not yet finished."""
-    if chunk < 1:
-        raise InvalidInputError(f"chunk = {chunk}: must be >= 1")
+    for one step, verify the parts there, then list the chunks (of `chunk` teams) not yet finished;
+    the plan holds the directory's lock until closed."""
+    chunk = integer("chunk", chunk, 1, 1 << 24)
     store = TeamStore(out)
-    run_meta, todo = prepare(spec, store, spec.n_teams, chunk, lambda: validate(spec, threads=threads))
-    return Plan(spec, store, run_meta, metadata(spec, run_meta), todo, sizes(spec))
+    probe = replace(spec, design=replace(spec.design, t_end=spec.dt))  # one step of team 0
+    ready = prepare(
+        spec, store, spec.n_teams, chunk, lambda: validate(spec, threads=threads),
+        lambda: schemas(*simulate_chunk(probe, 0, 1, threads=threads)),
+    )  # fmt: skip
+    try:
+        return Plan(spec, store, *ready, sizes(spec))
+    except BaseException:
+        ready[3].release()
+        raise
 
 
 def run(
@@ -514,19 +534,21 @@ def run(
     stream=None,
 ) -> TeamStore:
     """Run (or finish) the team sweep `spec` into directory `out`; the progress line counts robots."""
-    ready = plan(spec, out, chunk=chunk, threads=threads)
-    design = sampling.Design(spec.design)
-    total = int(ready.sizes.sum())
-    done = total - sum(ready.robots(a, b) for a, b in ready.todo)
-    bar = Progress(total, done, label=spec.name, stream=stream) if progress else None
-    for a, b in ready.todo:
-        frame, switches = simulate_chunk(spec, a, b, design, threads=threads)
-        ready.store.write(a, b, frame, switches, ready.meta)
+    threads = None if threads is None else integer("threads", threads, 1, MAX_THREADS)
+    with plan(spec, out, chunk=chunk, threads=threads) as ready:
+        report_moved(ready.moved, stream)
+        design = sampling.Design(spec.design)
+        total = int(ready.sizes.sum())
+        done = total - sum(ready.robots(a, b) for a, b in ready.todo)
+        bar = Progress(total, done, label=spec.name, stream=stream) if progress else None
+        for a, b in ready.todo:
+            frame, switches = simulate_chunk(spec, a, b, design, threads=threads)
+            ready.store.write(a, b, frame, switches, ready.meta)
+            if bar:
+                bar.update(ready.robots(a, b))
         if bar:
-            bar.update(ready.robots(a, b))
-    if bar:
-        bar.close()
-    return ready.store
+            bar.close()
+        return ready.store
 
 
 def validate(spec: TeamSpec, *, threads: int | None = None) -> None:
@@ -551,12 +573,14 @@ def validate(spec: TeamSpec, *, threads: int | None = None) -> None:
 def _named(
     spec: TeamSpec, exc: InvalidInputError, where: sampling.Ids, long: dict, graph: str, supervisor: str
 ):
-    message = str(exc)
+    message = compact_numbers(str(exc))
     match = _CORE_MESSAGE.match(message)
     if not match:
         return InvalidInputError(f"spec: {message}")
     column, row = match[1], int(match[2])
     team = int(long["team"][row])
+    # the core's index is the row of the long table: name the robot by its place in the team
+    message = f"{column}[{int(long['robot'][row])}] = " + message[match.end() :]
     i = int(np.searchsorted(where.robot, team))
     n = int((long["team"] == team).sum())
     at = f"team {team} (n = {n}, graph {graph}, sample {where.sample[i]}, replicate {where.replicate[i]})"
