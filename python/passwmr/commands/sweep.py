@@ -5,6 +5,7 @@ resume and summary, one row per team."""
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -37,22 +38,78 @@ def register(subparsers) -> None:
         "the same dataset as without --dask (docs/dask.md; needs pip install 'passwmr[dask]'); "
         "not for team sweeps",
     )
+    p.add_argument(
+        "--yes",
+        action="store_true",
+        help=f"run even a sweep above the size limit ({MAX_ROBOT_STEPS:.0e} robot-steps, or more disk than"
+        " is free): the size is printed before every run",
+    )
     p.add_argument("--no-progress", action="store_true", help="print no progress line")
     p.add_argument("--summary", action="store_true", help="print the summary when done")
     p.set_defaults(run=run)
 
 
 def run(args) -> int:
+    from ..errors import PasswmrError
     from ..sweep import dataset
     from ..sweep.summarize import summarize
 
-    if _is_team(args.spec):
-        _run_team(args)
-    else:
-        _run_robots(args)
+    try:
+        if _is_team(args.spec):
+            _run_team(args)
+        else:
+            _run_robots(args)
+    except MemoryError as exc:  # an estimate that fell short: say so in one line
+        if isinstance(exc, PasswmrError):
+            raise
+        raise PasswmrError(
+            f"out of memory ({exc or 'an allocation failed'}); the finished chunks are kept in {args.out}:"
+            " rerun with a smaller --chunk or fewer --threads"
+        ) from None
+    except OSError as exc:  # a file the store does not write itself (the spec, a temporary)
+        raise PasswmrError(f"{exc.filename or args.out}: {exc.strerror or exc}") from None
     if args.summary:
         print(summarize(dataset.load(args.out)))
     return 0
+
+
+def _numbers(args, default_chunk: int) -> tuple[int, int | None]:
+    """--chunk and --threads checked before anything runs."""
+    from .._simulate import MAX_THREADS, integer
+
+    chunk = integer("--chunk", default_chunk if args.chunk is None else args.chunk, 1, 1 << 24)
+    threads = None if args.threads is None else integer("--threads", args.threads, 1, MAX_THREADS)
+    return chunk, threads
+
+
+MAX_ROBOT_STEPS = 10**12  # about a core-day at the measured 10 M robot-steps/s (docs/dask.md)
+
+
+def _check_size(args, size, cores) -> None:
+    """Print the sweep's size; refuse one above the limit (or needing more disk than is free)
+    unless --yes."""
+    import shutil
+
+    from .._simulate import size as shown
+    from ..errors import InvalidInputError
+
+    print(size.describe(cores), file=sys.stderr)
+    where = Path(args.out).absolute()
+    while not where.exists():
+        where = where.parent
+    free = shutil.disk_usage(where).free
+    if args.yes:
+        return
+    if size.robot_steps > MAX_ROBOT_STEPS:
+        raise InvalidInputError(
+            f"{args.spec}: {size.robot_steps:.3g} robot-steps, more than the {MAX_ROBOT_STEPS:.0e} a sweep"
+            " runs without --yes; check sweep.samples, replicates, the grids and t_end/dt, or pass --yes"
+        )
+    if size.disk > free:
+        raise InvalidInputError(
+            f"--out {args.out}: the dataset needs about {shown(size.disk)}, {shown(free)} are free there;"
+            " make room, lower sweep.log_switches, or pass --yes"
+        )
 
 
 def _is_team(path: str) -> bool:
@@ -71,7 +128,9 @@ def _run_robots(args) -> None:
     print(f"{parsed.name}: {sampling.describe(parsed)} -> {args.out}", file=sys.stderr)
     for note in parsed.notes():
         print(f"note: {note}", file=sys.stderr)
-    chunk = 1024 if args.chunk is None else args.chunk
+    chunk, threads = _numbers(args, 1024)
+    cores = (threads or os.cpu_count()) if args.dask is None else None
+    _check_size(args, runner.estimate(parsed, chunk), cores)
     if args.dask is None:
         runner.run(parsed, args.out, chunk=chunk, threads=args.threads, progress=not args.no_progress)
     else:
@@ -94,5 +153,6 @@ def _run_team(args) -> None:
     print(f"{parsed.name}: {team.describe(parsed, robots)} -> {args.out}", file=sys.stderr)
     for note in parsed.notes():
         print(f"note: {note}", file=sys.stderr)
-    chunk = 64 if args.chunk is None else args.chunk
+    chunk, threads = _numbers(args, 64)
+    _check_size(args, team.estimate(parsed, chunk), threads or os.cpu_count())
     team.run(parsed, args.out, chunk=chunk, threads=args.threads, progress=not args.no_progress)

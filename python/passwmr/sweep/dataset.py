@@ -239,7 +239,7 @@ class Store:
                 i += 1
                 target = target_dir / f"{name}.{i}"
             os.replace(path, target)
-            out.append(f"{path} -> {target}: {problem}")
+            out.append(f"{path} -> {target}: {problem if not out else 'the partner of the part above'}")
         return out
 
     def _parts(self, folder: Path) -> list[tuple[int, int, str]]:

@@ -20,17 +20,22 @@ number of interruptions.
 from __future__ import annotations
 
 import datetime as _dt
+import io
+import math
 import re
 import sys
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import scipy
 
 from .._core import __version__
-from .._simulate import MAX_THREADS, integer, simulate
+from .._simulate import MAX_THREADS, integer, simulate, size
 from ..errors import InvalidInputError, compact_numbers
 from . import sampling
 from .bounds import bound_columns
@@ -159,6 +164,85 @@ def run(
         return write(ready, chunks, progress=progress, stream=stream)
 
 
+@dataclass(frozen=True)
+class Size:
+    """What a sweep will take, from its spec and a short calibration run (`estimate`)."""
+
+    robots: int
+    robot_steps: int
+    seconds_per_core: float  # the calibration's robot-steps/s on one core, over robot_steps
+    disk: float  # bytes of the dataset
+    calibration: str  # how it was measured
+
+    def describe(self, cores: int | None) -> str:
+        time = (
+            f"{_clock(self.seconds_per_core / cores)} on {cores} cores"
+            if cores
+            else f"{_clock(self.seconds_per_core)} of one core"
+        )
+        return (
+            f"size: {self.robots:,} robots, {self.robot_steps:.3g} robot-steps; estimated"
+            f" {size(self.disk)} on disk and {time} ({self.calibration})"
+        )
+
+
+CALIBRATION_STEPS = 2_000_000  # robot-steps of the calibration run: a few tenths of a second
+
+
+def estimate(spec: Spec, chunk: int = 1024) -> Size:
+    """The sweep's size, and its disk and time from running its first robots for a short while
+    (up to CALIBRATION_STEPS robot-steps on one thread, written to parquet in memory)."""
+    n_steps = math.floor(spec.t_end / spec.dt + 0.5)
+    k = min(16, spec.n_robots)
+    steps = max(1, min(n_steps, CALIBRATION_STEPS // k))
+    short = replace(spec, t_end=steps * spec.dt)
+    validate(spec, threads=1, stop=k)  # a refusal of these robots named by its spec key
+    simulate_chunk(replace(spec, t_end=spec.dt), 0, 1, threads=1)  # the first call's costs apart
+    start = time.perf_counter()
+    robots, switches = simulate_chunk(short, 0, k, threads=1)
+    seconds = time.perf_counter() - start
+    return _size(spec.n_robots, spec.n_robots * n_steps, k * steps, seconds, robots, switches,
+                 n_steps / steps, spec.log_switches, k, chunk)  # fmt: skip
+
+
+def _size(n, robot_steps, ran, seconds, robots, switches, scale, log_switches, k, chunk) -> Size:
+    """A Size from a calibration that ran `ran` robot-steps of `k` items in `seconds`; the switch
+    log of the whole run is taken as the calibration's, `scale` times longer, capped by log_switches."""
+
+    def parquet_bytes(frame):
+        sink = io.BytesIO()
+        pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), sink, compression="zstd")
+        return sink.tell()
+
+    def marginal(frame):  # bytes per row past a part's fixed cost (footer, schema, spec)
+        if len(frame) < 2:
+            return parquet_bytes(frame) / max(len(frame), 1), 0.0
+        half = len(frame) // 2
+        whole, first = parquet_bytes(frame), parquet_bytes(frame.iloc[:half])
+        per_row = max(whole - first, 0) / (len(frame) - half)
+        return per_row, max(whole - per_row * len(frame), 0.0)
+
+    per_item, fixed = marginal(robots)
+    per_switch, fixed_switch = marginal(switches) if len(switches) else (40.0, 0.0)
+    rows = min(log_switches, len(switches) / k * scale)
+    parts = -(-n // chunk)
+    rate = ran / max(seconds, 1e-9)
+    return Size(
+        n, int(robot_steps), robot_steps / rate,
+        n * (per_item + rows * per_switch) + parts * (fixed + fixed_switch),
+        f"calibrated on {k} for {int(ran):,} robot-steps: {rate / 1e6:.3g} M robot-steps/s on one core",
+    )  # fmt: skip
+
+
+def _clock(seconds: float) -> str:
+    if seconds >= 86400 * 365:
+        return f"{seconds / (86400 * 365):.3g} years"
+    if seconds >= 86400:
+        return f"{seconds / 86400:.3g} days"
+    seconds = round(seconds)
+    return f"{seconds // 3600}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
+
+
 def simulate_chunk(
     spec: Spec, start: int, stop: int, design: sampling.Design | None = None, *, threads: int | None = None
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -204,11 +288,13 @@ def simulate_chunk(
     return robots, switches
 
 
-def validate(spec: Spec, *, threads: int | None = None) -> None:
-    """Run every robot of the design through the core for one step; name the spec key of a refusal."""
+def validate(spec: Spec, *, threads: int | None = None, stop: int | None = None) -> None:
+    """Run every robot of the design (or robots 0..stop-1) through the core for one step; name
+    the spec key of a refusal."""
     design = sampling.Design(spec)
-    for start in range(0, spec.n_robots, _VALIDATE_CHUNK):
-        where, cols = sampling.robots(spec, start, min(start + _VALIDATE_CHUNK, spec.n_robots), design)
+    stop = spec.n_robots if stop is None else stop
+    for start in range(0, stop, _VALIDATE_CHUNK):
+        where, cols = sampling.robots(spec, start, min(start + _VALIDATE_CHUNK, stop), design)
         for arm, setting in enumerate(spec.arm_settings):
             mask = where.arm == arm
             if not mask.any():

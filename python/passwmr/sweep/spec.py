@@ -553,7 +553,7 @@ def _listed(sweep: dict, key: str, default) -> list:
 
 def _integer(key: str, value, low: int, high: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
-        raise InvalidInputError(f"{key} = {value!r}: expected an integer")
+        raise InvalidInputError(f"{key} = {_say(value)}: expected an integer")
     if value < low:
         raise InvalidInputError(f"{key} = {value}: must be >= {low}")
     if high is not None and value > high:
@@ -563,7 +563,7 @@ def _integer(key: str, value, low: int, high: int | None = None) -> int:
 
 def _positive(key: str, value, *, strict: bool = True) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InvalidInputError(f"{key} = {value!r}: expected a number")
+        raise InvalidInputError(f"{key} = {_say(value)}: expected a number")
     value = float(value)
     if not math.isfinite(value) or value < 0 or (strict and value == 0):
         raise InvalidInputError(f"{key} = {value:g}: must be finite and {'>' if strict else '>='} 0")
@@ -578,13 +578,13 @@ def _choice(key: str, value, allowed: tuple[str, ...]) -> str:
 
 def _boolean(key: str, value) -> bool:
     if not isinstance(value, bool):
-        raise InvalidInputError(f"{key} = {value!r}: expected true or false")
+        raise InvalidInputError(f"{key} = {_say(value)}: expected true or false")
     return value
 
 
 def _string(key: str, value) -> str:
     if not isinstance(value, str):
-        raise InvalidInputError(f"{key} = {value!r}: expected a string")
+        raise InvalidInputError(f"{key} = {_say(value)}: expected a string")
     return value
 
 
@@ -612,6 +612,8 @@ def _control(c: str) -> bool:
 
 def _say(value) -> str:
     """A value as TOML for a message, or its repr where TOML has no form for it (a date, None)."""
+    if hasattr(value, "isoformat"):  # a TOML date or time
+        return value.isoformat()
     try:
         return _value(value)
     except TypeError:

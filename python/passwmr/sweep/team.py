@@ -551,11 +551,37 @@ def run(
         return ready.store
 
 
-def validate(spec: TeamSpec, *, threads: int | None = None) -> None:
-    """Run every team of the design through the core for one step; name the spec key of a refusal."""
+def estimate(spec: TeamSpec, chunk: int = 64):
+    """The sweep's size (robots, robot-steps), and its disk and time from running its first teams
+    for a short while, as runner.estimate does for robots."""
+    import time
+
+    from .runner import CALIBRATION_STEPS, _size
+
+    n = sizes(spec)
+    steps = np.floor(spec.t_end_of(n) / spec.dt + 0.5)
+    k = min(4, spec.n_teams)
+    ran_steps = max(1, min(int(steps[:k].max()), CALIBRATION_STEPS // int(n[:k].sum())))
+    scale = steps[:k].max() / ran_steps
+    short = replace(spec, design=replace(spec.design, t_end=spec.t_end / scale))
+    validate(spec, threads=1, stop=k)  # a refusal of these teams named by its spec key
+    simulate_chunk(replace(spec, design=replace(spec.design, t_end=spec.dt)), 0, 1, threads=1)
+    start = time.perf_counter()
+    frame, switches = simulate_chunk(short, 0, k, threads=1)
+    seconds = time.perf_counter() - start
+    ran = float((n[:k] * np.floor(short.t_end_of(n[:k]) / spec.dt + 0.5)).sum())
+    out = _size(spec.n_teams, float((n * steps).sum()), ran, seconds, frame, switches, scale,
+                spec.log_switches, k, chunk)  # fmt: skip
+    return replace(out, robots=int(n.sum()))
+
+
+def validate(spec: TeamSpec, *, threads: int | None = None, stop: int | None = None) -> None:
+    """Run every team of the design (or teams 0..stop-1) through the core for one step; name the
+    spec key of a refusal."""
     design = sampling.Design(spec.design)
-    for start in range(0, spec.n_teams, _BLOCK):
-        where, cols = teams(spec, start, min(start + _BLOCK, spec.n_teams), design)
+    stop = spec.n_teams if stop is None else stop
+    for start in range(0, stop, _BLOCK):
+        where, cols = teams(spec, start, min(start + _BLOCK, stop), design)
         for arm, (graph, supervisor, decouple) in enumerate(spec.arms):
             mask = where.arm == arm
             if not mask.any():
