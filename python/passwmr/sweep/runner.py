@@ -104,13 +104,16 @@ def prepare(spec, store, total: int, chunk: int, check, probe) -> tuple:
     holding another sweep, `check()` the whole design, record the spec, verify the parts there
     (moving damaged ones aside; `probe()` gives the schemas of the two tables), and list the
     unfinished chunks of `total` items. Returns (run, meta, todo, lock, moved)."""
-    store.read_spec()  # a file or a foreign directory is refused before the lock is made in it
+    stored = store.read_spec()  # a file or a foreign directory refused before the lock is made in it
+    if stored is not None:
+        _refuse_other(store, spec, *stored)
+    check()  # depends on the spec only: nothing is created for a spec the core refuses
+    created = not store.root.exists()
     lock = store.lock().acquire()
     try:
-        stored = store.read_spec()
+        stored = store.read_spec()  # again, under the lock: another run may have begun meanwhile
         if stored is not None:
             _refuse_other(store, spec, *stored)
-        check()
         run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
         meta = metadata(spec, run_meta)
         store.initialize(spec, run_meta)
@@ -119,6 +122,11 @@ def prepare(spec, store, total: int, chunk: int, check, probe) -> tuple:
         gaps = _gaps(store.finished(), total)
     except BaseException:
         lock.release()
+        if created:
+            try:
+                store.root.rmdir()  # only if it holds nothing: ours, made a moment ago
+            except OSError:
+                pass
         raise
     todo = [(a, min(a + chunk, stop)) for start, stop in gaps for a in range(start, stop, chunk)]
     return run_meta, meta, todo, lock, tuple(moved)
