@@ -80,8 +80,9 @@ def run(
             if not _lost(exc):
                 raise
             done = len(ready.store.finished())
+            why = _one_line(exc) if isinstance(exc, _Lost) else f"{type(exc).__name__}: {_one_line(exc)}"
             raise PasswmrError(
-                f"the Dask cluster stopped answering ({type(exc).__name__}: {_one_line(exc)}); the"
+                f"the Dask cluster stopped answering ({why}); the"
                 f" {done} finished chunks are kept in {ready.store.root}: run the same command again"
                 " (against a running scheduler) to finish"
             ) from None
