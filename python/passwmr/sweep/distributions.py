@@ -36,7 +36,9 @@ def number(key: str, value) -> float:
         try:
             return float(value)
         except OverflowError:  # an integer beyond any float
-            raise InvalidInputError(f"{key} = {value:.3e}: too large for a number") from None
+            raise InvalidInputError(
+                f"{key}: an integer of {value.bit_length()} bits, too large for a number"
+            ) from None
     if isinstance(value, str):
         try:
             return float(_evaluate(ast.parse(value, mode="eval").body))

@@ -323,7 +323,7 @@ def parse(text: str, *, default_name: str = "sweep") -> Spec:
         world=_world(data["world"]) if "world" in data else None,
         dt=dt,
         t_end=t_end,
-        log_switches=_integer("sweep.log_switches", sweep.get("log_switches", 64), 0),
+        log_switches=_integer("sweep.log_switches", sweep.get("log_switches", 64), 0, 2**63 - 1),
         params=params,
         initial=initial,
         factor=factor,
@@ -557,7 +557,7 @@ def _integer(key: str, value, low: int, high: int | None = None) -> int:
     if value < low:
         raise InvalidInputError(f"{key} = {value}: must be >= {low}")
     if high is not None and value > high:
-        raise InvalidInputError(f"{key} = {value}: must be <= {high}")
+        raise InvalidInputError(f"{key} = {value:.4g}: must be <= {high}")
     return value
 
 
