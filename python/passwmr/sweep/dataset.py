@@ -190,7 +190,7 @@ class Store:
                 problem = f"robots {a}..{b - 1} are not all in this sweep of {total}"
             elif a < kept_until:
                 problem = f"overlaps a part kept before it (up to {kept_until - 1})"
-            problem = problem or self._verify(name, b - a, meta, schemas)
+            problem = problem or self._verify(name, a, b, meta, schemas)
             if problem:
                 moved += self._move_aside(name, problem)
             else:
@@ -203,11 +203,15 @@ class Store:
                 )
         return moved
 
-    def _verify(self, name: str, rows: int, meta: dict, schemas) -> str | None:
+    def _verify(self, name: str, a: int, b: int, meta: dict, schemas) -> str | None:
         main = _footer(self.robots_dir / name)
         if isinstance(main, str):
             return main
-        info = _part_info(main)
+        info, rows = _part_info(main), b - a
+        if (info.get("start", a), info.get("stop", b)) != (a, b):
+            return (
+                f"it holds {self.noun} {info.get('start')}..{info.get('stop', 0) - 1}, not those of its name"
+            )
         if main.num_rows != rows or info.get("rows", rows) != rows:
             return f"{main.num_rows} rows for a range of {rows}"
         if main.metadata.get(b"passwmr.spec") != meta[b"passwmr.spec"]:
@@ -220,6 +224,8 @@ class Store:
         switches = _footer(partner)
         if isinstance(switches, str):
             return f"its switches part: {switches}"
+        if (_part_info(switches).get("start", a), _part_info(switches).get("stop", b)) != (a, b):
+            return "its switches part holds other robots"
         if "switches" in info and switches.num_rows != info["switches"]:
             return f"its switches part has {switches.num_rows} rows, {info['switches']} were written"
         if schemas and not _same_schema(switches.schema.to_arrow_schema(), schemas[1]):
