@@ -9,8 +9,8 @@ import subprocess
 import sys
 import time
 
-import pandas as pd
 import pytest
+from test_store_resume import assert_same, spec_text
 
 from passwmr import PasswmrError
 from passwmr.sweep import load, parse, runner
@@ -19,24 +19,7 @@ distributed = pytest.importorskip("distributed")
 
 from passwmr.sweep import distributed as on_dask  # noqa: E402  (after the skip)
 
-SPEC = """
-[sweep]
-name = "lost"
-samples = 96
-replicates = 2
-seed = 7
-dt = 2e-3
-t_end = 10.0
-log_switches = 4
-
-[params]
-b = { dist = "loguniform", low = 1, high = 8 }
-
-[initial]
-radius = { dist = "uniform", low = 0.3, high = 1.5 }
-bearing = { dist = "uniform", low = "-pi", high = "pi" }
-theta0 = { dist = "uniform", low = "-pi", high = "pi" }
-"""
+SPEC = spec_text("lost", 96, seed=7, t_end=10.0, log_switches=4)
 CHUNK = 8
 
 
@@ -122,8 +105,7 @@ def test_cancelled_tasks_then_a_killed_scheduler_stop_in_one_line_and_a_rerun_fi
     runner.run(spec, out, chunk=CHUNK, progress=False)  # a rerun here finishes what is left
     whole = tmp_path / "whole"
     runner.run(spec, whole, chunk=100, progress=False)
-    pd.testing.assert_frame_equal(load(out).robots, load(whole).robots, check_exact=True)
-    pd.testing.assert_frame_equal(load(out).switches, load(whole).switches, check_exact=True)
+    assert_same(load(out), load(whole))
 
 
 def _until(condition, timeout: float = 90) -> None:

@@ -4,41 +4,15 @@ sweep counted, and the repr shows counts, arms, completeness and claims at a gla
 from __future__ import annotations
 
 import numpy as np
+from test_store_resume import spec_text, team_text
 
 from passwmr.sweep import load, parse, runner, team
 
-SPEC = """
-[sweep]
-name = "glance"
-samples = 8
-replicates = 2
-supervisor = ["theorem", "dwell"]
-dt = 2e-3
-t_end = 6.0
-log_switches = 2
-
-[params]
-b = { dist = "loguniform", low = 1, high = 8 }
-tau_d = 0.05
-
-[initial]
-radius = { dist = "uniform", low = 0.3, high = 1.5 }
-bearing = { dist = "uniform", low = "-pi", high = "pi" }
-theta0 = { dist = "uniform", low = "-pi", high = "pi" }
-"""
-TEAM = """
-[sweep]
-name = "teams"
-samples = 3
-dt = 2e-3
-t_end = 20.0
-log_switches = 1
-[team]
-size = 3
-spread = 0.5
-[robots]
-theta0 = { dist = "uniform", low = -1, high = 1 }
-"""
+SPEC = spec_text(
+    "glance", 8, seed=0, t_end=6.0, log_switches=2,
+    more='supervisor = ["theorem", "dwell"]\n[params]\ntau_d = 0.05\n',
+)  # fmt: skip
+TEAM = team_text(3, 20.0, 1)
 
 
 def test_rerun_is_numbered_as_in_the_sweep_and_logs_every_switch(tmp_path):

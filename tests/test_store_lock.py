@@ -12,42 +12,14 @@ import sys
 import time
 from pathlib import Path
 
-import pandas as pd
 import pytest
+from test_store_resume import assert_same, spec_text, team_text
 
 from passwmr.errors import SweepLockedError
 from passwmr.sweep import dataset, load, parse, runner, team
 
-SPEC = """
-[sweep]
-name = "lock"
-samples = 128
-replicates = 2
-seed = 14
-dt = 2e-3
-t_end = 20.0
-log_switches = 4
-
-[params]
-b = { dist = "loguniform", low = 1, high = 8 }
-
-[initial]
-radius = { dist = "uniform", low = 0.3, high = 1.5 }
-bearing = { dist = "uniform", low = "-pi", high = "pi" }
-theta0 = { dist = "uniform", low = "-pi", high = "pi" }
-"""
-TEAM = """
-[sweep]
-name = "teams"
-samples = 2
-dt = 2e-3
-t_end = 1.0
-[team]
-size = 3
-spread = 0.5
-[robots]
-theta0 = { dist = "uniform", low = -1, high = 1 }
-"""
+SPEC = spec_text("lock", 128, seed=14, t_end=20.0, log_switches=4)
+TEAM = team_text(2, 1.0, 64)
 
 
 def test_a_second_run_is_refused_naming_the_holder(tmp_path):
@@ -113,8 +85,7 @@ def test_two_concurrent_sweeps_killed_at_seeded_moments_give_the_uninterrupted_d
     whole = tmp_path / "whole"
     runner.run(parse(SPEC), whole, chunk=100, progress=False)
     got, expected = load(out), load(whole)
-    pd.testing.assert_frame_equal(got.robots, expected.robots, check_exact=True)
-    pd.testing.assert_frame_equal(got.switches, expected.switches, check_exact=True)
+    assert_same(got, expected)
     for path in (out / "damaged").rglob("*") if (out / "damaged").exists() else ():
         assert path.is_dir() or path.parent.name == "switches"  # only a kill's unpaired switches parts
 

@@ -18,27 +18,52 @@ from passwmr import PasswmrError
 from passwmr.errors import DamagedFileError
 from passwmr.sweep import dataset, load, parse, runner
 
-SPEC = """
+
+def spec_text(name: str, samples: int, *, seed: int, t_end: float, log_switches: int, more: str = "") -> str:
+    """A small random sweep of two replicates; `more` adds [sweep] keys and [params] lines."""
+    sweep, _, params = more.partition("[params]\n")
+    return f"""
 [sweep]
-name = "store"
-samples = 12
+name = "{name}"
+samples = {samples}
 replicates = 2
-method = "sobol"
-seed = 11
-supervisor = ["theorem", "dwell"]
+seed = {seed}
 dt = 2e-3
-t_end = 3.0
-log_switches = 4
-
+t_end = {t_end}
+log_switches = {log_switches}
+{sweep}
 [params]
-b = { dist = "loguniform", low = 1, high = 8 }
-theta2 = { dist = "uniform", low = 0.8, high = "pi/2" }
-
+b = {{ dist = "loguniform", low = 1, high = 8 }}
+{params}
 [initial]
-radius = { dist = "uniform", low = 0.3, high = 1.5 }
-bearing = { dist = "uniform", low = "-pi", high = "pi" }
-theta0 = { dist = "uniform", low = "-pi", high = "pi" }
+radius = {{ dist = "uniform", low = 0.3, high = 1.5 }}
+bearing = {{ dist = "uniform", low = "-pi", high = "pi" }}
+theta0 = {{ dist = "uniform", low = "-pi", high = "pi" }}
 """
+
+
+def team_text(samples: int, t_end: float, log_switches: int) -> str:
+    """A small team sweep: teams of 3 in a disc of 0.5 m."""
+    return f"""
+[sweep]
+name = "teams"
+samples = {samples}
+dt = 2e-3
+t_end = {t_end}
+log_switches = {log_switches}
+[team]
+size = 3
+spread = 0.5
+[robots]
+theta0 = {{ dist = "uniform", low = -1, high = 1 }}
+"""
+
+
+THETA2 = 'theta2 = { dist = "uniform", low = 0.8, high = "pi/2" }\n'
+SPEC = spec_text(
+    "store", 12, seed=11, t_end=3.0, log_switches=4,
+    more='method = "sobol"\nsupervisor = ["theorem", "dwell"]\n[params]\n' + THETA2,
+)  # fmt: skip
 CHUNK = 8  # 48 robots: 6 parts
 
 

@@ -169,9 +169,9 @@ class Store:
     def clean(self) -> None:
         """Drop the temporaries of an interrupted write (only their exact names: under the lock no
         other run is writing one)."""
-        for folder in (self.robots_dir, self.switches_dir):
+        for folder in (self.root, self.robots_dir, self.switches_dir):
             for path in folder.iterdir() if folder.is_dir() else ():
-                if _TMP.match(path.name):
+                if _TMP.match(path.name) and path.is_file():
                     path.unlink()
 
     def repair(self, total: int, meta: dict, schemas: tuple[pa.Schema, pa.Schema] | None) -> list[str]:
