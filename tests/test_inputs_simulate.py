@@ -103,7 +103,7 @@ def test_the_core_s_long_numbers_are_printed_compactly():
     [
         ((1.0, 0.0, 1.5, -0.1, 0.01), "delta_o[0] = -0.1: must be > 0"),
         ((0.0, 0.0, 1.5, 0.1, 0.01), "k_v[0] = 0.0: must be > 0"),
-        (([1.0, 2.0], 0.0, 1.5, 0.1, [0.01, -1.0]), "delta_m[1] = -1.0: must be > 0"),
+        (([1.0, 2.0], 0.0, 1.5, 0.1, [0.01, -1.0]), "delta_m[1] = -1.0: must be >= 0"),
         ((1.0, math.nan, 1.5, 0.1, 0.01), "theta1[0] = nan: must be finite"),
         ((1.0, 0.0, "pi", 0.1, 0.01), "theta2 = 'pi': expected a number, got a string"),
         (([1.0, 2.0], 0.0, [1.0, 1.2, 1.4], 0.1, 0.01), "cm_bound: the arguments do not broadcast"),

@@ -8,16 +8,17 @@ from . import _core
 from ._robots import _numbers
 from .errors import InvalidInputError
 
-# what simulate requires of the same columns (the core's rules, docs/semantics.md)
-_POSITIVE = ("k_v", "delta_o", "delta_m")
+# what simulate requires of the same columns (the core's rules, docs/semantics.md); delta_m = 0,
+# refused by simulate, is kept: (15) is defined there (the strip of zero width), as figures plot
+_POSITIVE = ("k_v", "delta_o")
 
 
 def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
     """alpha [sin(psi_o - dpsi) - sin(dpsi)] of (15), broadcasting its arguments like numpy.
 
     NaN where delta_m > alpha delta_o (the strip is wider than the level set); a scalar for
-    scalar input. The arguments are checked as `simulate` checks those columns: finite, and
-    k_v, delta_o, delta_m > 0; a refusal names the argument, the (flat) index and the value.
+    scalar input. The arguments are checked as `simulate` checks those columns: finite, k_v and
+    delta_o > 0, delta_m >= 0; a refusal names the argument, the (flat) index and the value.
     """
     names = ("k_v", "theta1", "theta2", "delta_o", "delta_m")
     values = [
@@ -30,10 +31,17 @@ def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
     shape = args[0].shape
     flat = [np.ascontiguousarray(a.ravel()) for a in args]
     for name, a in zip(names, flat, strict=True):
-        bad = ~np.isfinite(a) | ((a <= 0) if name in _POSITIVE else False)
+        low = (a <= 0) if name in _POSITIVE else (a < 0) if name == "delta_m" else False
+        bad = ~np.isfinite(a) | low
         if bad.any():
             i = int(np.argmax(bad))
-            reason = "must be finite" if not np.isfinite(a[i]) else "must be > 0"
+            reason = (
+                "must be finite"
+                if not np.isfinite(a[i])
+                else "must be > 0"
+                if name in _POSITIVE
+                else "must be >= 0"
+            )
             raise InvalidInputError(f"{name}[{i}] = {float(a[i])!r}: {reason}")
     out = _core.cm_bound(*flat).reshape(shape)
     return float(out) if out.ndim == 0 else out

@@ -563,7 +563,7 @@ def estimate(spec: TeamSpec, chunk: int = 64):
     k = min(4, spec.n_teams)
     ran_steps = max(1, min(int(steps[:k].max()), CALIBRATION_STEPS // int(n[:k].sum())))
     scale = steps[:k].max() / ran_steps
-    short = replace(spec, design=replace(spec.design, t_end=spec.t_end / scale))
+    short = replace(spec, design=replace(spec.design, t_end=max(spec.t_end / scale, spec.dt)))
     validate(spec, threads=1, stop=k)  # a refusal of these teams named by its spec key
     simulate_chunk(replace(spec, design=replace(spec.design, t_end=spec.dt)), 0, 1, threads=1)
     start = time.perf_counter()
