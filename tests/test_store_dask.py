@@ -19,7 +19,7 @@ distributed = pytest.importorskip("distributed")
 
 from passwmr.sweep import distributed as on_dask  # noqa: E402  (after the skip)
 
-SPEC = spec_text("lost", 96, seed=7, t_end=10.0, log_switches=4)
+SPEC = spec_text("lost", 96, seed=7, t_end=40.0, log_switches=4)
 CHUNK = 8
 
 
@@ -74,15 +74,17 @@ def test_cancelled_tasks_then_a_killed_scheduler_stop_in_one_line_and_a_rerun_fi
         except PasswmrError as exc:
             errors.append(exc)
 
-    # another client cancels the sweep's tasks once two parts are written
-    thread = threading.Thread(target=sweep)
-    thread.start()
-    _until(lambda: _part_count(out) >= 2)
+    # another client cancels the sweep's tasks once two parts are written (again and again, so
+    # that tasks submitted after a cancel are cancelled too)
     with distributed.Client(address, timeout=30) as other:
-        keys = [k for k in other.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.tasks))
-                if str(k).startswith("passwmr-chunk-")]  # fmt: skip
-        other.cancel([distributed.Future(k, other) for k in keys], force=True)
-    thread.join(120)
+        thread = threading.Thread(target=sweep)
+        thread.start()
+        _until(lambda: _part_count(out) >= 2)
+        while thread.is_alive():
+            keys = [k for k in other.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.tasks))
+                    if str(k).startswith("passwmr-chunk-")]  # fmt: skip
+            other.cancel([distributed.Future(k, other) for k in keys], force=True)
+            thread.join(0.05)
     assert not thread.is_alive() and len(errors) == 1
     message = str(errors[0])
     assert message.startswith("the Dask cluster stopped answering (robots ") and "was cancelled" in message
