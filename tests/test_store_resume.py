@@ -262,3 +262,19 @@ def _run(out) -> str:
     log = io.StringIO()
     runner.run(parse(SPEC), out, chunk=CHUNK, stream=log)
     return log.getvalue()
+
+
+def test_a_flipped_bit_in_a_part_of_the_right_length_is_found(reference, tmp_path):
+    out = tmp_path / "out"
+    shutil.copytree(reference.root, out)
+    path = out / "robots" / parts(out / "robots")[3]
+    column = pq.read_metadata(path).row_group(0).column(list(reference.robots.columns).index("x"))
+    data = bytearray(path.read_bytes())
+    data[column.data_page_offset + column.total_compressed_size - 2] ^= 0x10  # in x's page, not the footer
+    path.write_bytes(bytes(data))
+    assert pq.read_metadata(path).num_rows == CHUNK
+    with pytest.raises(DamagedFileError, match=f"^{path}: damaged, cannot be read"):
+        load(out)
+    log = _run(out)
+    assert f"{path} -> {out / 'damaged' / 'robots' / path.name}: unreadable (" in log
+    assert_same(load(out), reference)

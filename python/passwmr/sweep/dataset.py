@@ -230,6 +230,11 @@ class Store:
             return f"its switches part has {switches.num_rows} rows, {info['switches']} were written"
         if schemas and not _same_schema(switches.schema.to_arrow_schema(), schemas[1]):
             return "its switches part's columns differ from this sweep's"
+        for path, whose in ((self.robots_dir / name, ""), (partner, "its switches part: ")):
+            try:  # every page against its CRC: a flipped bit of a part of the right length
+                pq.read_table(path, page_checksum_verification=True, use_threads=False)
+            except (OSError, pa.ArrowException) as exc:
+                return f"{whose}unreadable ({_line(exc)})"
         return None
 
     def _move_aside(self, name: str, problem: str, folders=None) -> list[str]:
