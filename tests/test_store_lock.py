@@ -18,18 +18,18 @@ from test_store_resume import assert_same, spec_text, team_text
 from passwmr.errors import SweepLockedError
 from passwmr.sweep import dataset, load, parse, runner, team
 
-SPEC = spec_text("lock", 128, seed=14, t_end=20.0, log_switches=4)
+SPEC = spec_text("lock", 384, seed=14, t_end=20.0, log_switches=4)  # long enough to be caught running
 TEAM = team_text(2, 1.0, 64)
 
 
 def test_a_second_run_is_refused_naming_the_holder(tmp_path):
     out = tmp_path / "out"
-    runner.run(parse(SPEC.replace("samples = 128", "samples = 4")), out, progress=False)
+    runner.run(parse(SPEC.replace("samples = 384", "samples = 4")), out, progress=False)
     before = sorted(p.name for p in out.rglob("*"))
     with dataset.Lock(out):  # another run, as the kernel sees it (its own open file)
         holder = f"pid {__import__('os').getpid()} on host {socket.gethostname()}"
         with pytest.raises(SweepLockedError) as info:
-            runner.run(parse(SPEC.replace("samples = 128", "samples = 4")), out, progress=False)
+            runner.run(parse(SPEC.replace("samples = 384", "samples = 4")), out, progress=False)
         assert str(info.value).startswith(f"{out}: another run is writing this sweep ({holder}, since ")
         assert "\n" not in str(info.value)
         distributed = pytest.importorskip("distributed")
@@ -37,7 +37,7 @@ def test_a_second_run_is_refused_naming_the_holder(tmp_path):
         from passwmr.sweep import distributed as on_dask
 
         with pytest.raises(SweepLockedError, match="another run is writing this sweep"):
-            on_dask.run(parse(SPEC.replace("samples = 128", "samples = 4")), out, "local:1", progress=False)
+            on_dask.run(parse(SPEC.replace("samples = 384", "samples = 4")), out, "local:1", progress=False)
     assert sorted(p.name for p in out.rglob("*")) == before  # nothing touched, the lock file gone
 
 
@@ -51,7 +51,7 @@ def test_a_team_sweep_is_locked_too(tmp_path):
 
 def test_a_stale_lock_of_a_dead_process_is_taken_over(tmp_path):
     out = tmp_path / "out"
-    small = parse(SPEC.replace("samples = 128", "samples = 4"))
+    small = parse(SPEC.replace("samples = 384", "samples = 4"))
     runner.run(small, out, chunk=4, progress=False)
     (out / dataset.LOCK_FILE).write_text("pid 4194304 on host gone, since 2020-01-01T00:00:00+00:00\n")
     runner.run(small, out, chunk=4, progress=False)  # no process holds it: taken, then released
