@@ -20,20 +20,26 @@ number of interruptions.
 from __future__ import annotations
 
 import datetime as _dt
+import io
+import math
 import re
+import sys
+import time
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import scipy
 
 from .._core import __version__
-from .._simulate import simulate
-from ..errors import InvalidInputError
+from .._simulate import MAX_THREADS, integer, simulate, size
+from ..errors import InvalidInputError, compact_numbers
 from . import sampling
 from .bounds import bound_columns
-from .dataset import Store, metadata
+from .dataset import Lock, Store, metadata, schemas
 from .progress import Progress
 from .spec import POSITION, Spec, differences
 
@@ -41,6 +47,7 @@ ID_COLUMNS = (
     "robot", "sample", "draw", "grid_point", "replicate", "arm", "supervisor", "decouple", "controller",
 )  # fmt: skip
 _VALIDATE_CHUNK = 1 << 16
+_MAX_CHUNK = 1 << 24  # robots per part
 _CORE_MESSAGE = re.compile(r"^(\w+)\[(\d+)\] = ")
 
 
@@ -51,42 +58,78 @@ def versions() -> dict[str, str]:
 
 @dataclass(frozen=True)
 class Plan:
-    """A sweep directory made ready: the spec checked against it, and the chunks still to run."""
+    """A sweep directory made ready: the spec checked against it, and the chunks still to run.
+
+    It holds the directory's lock (dataset.Lock) until closed: use it as a context manager."""
 
     spec: Spec
     store: Store
     run: dict  # the [run] table of sweep.toml: versions, seed, start
     meta: dict[bytes, bytes]  # the key-value metadata of every part
     todo: list[tuple[int, int]]
+    lock: Lock | None = None
+    moved: tuple[str, ...] = ()  # parts found damaged and moved to DIR/damaged/, one line each
 
     @property
     def done(self) -> int:
         """Robots finished by earlier runs."""
         return self.spec.n_robots - sum(b - a for a, b in self.todo)
 
+    def close(self) -> None:
+        if self.lock is not None:
+            self.lock.release()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
 
 def plan(spec: Spec, out, *, chunk: int = 1024, threads: int | None = None) -> Plan:
-    """Steps 1 and 2 of the module docstring, then the chunks not yet finished, in robot order."""
-    if chunk < 1:
-        raise InvalidInputError(f"chunk = {chunk}: must be >= 1")
+    """Steps 1 and 2 of the module docstring, then the chunks not yet finished, in robot order;
+    the plan holds the directory's lock until closed."""
+    chunk = integer("chunk", chunk, 1, _MAX_CHUNK)
     store = Store(out)
-    run_meta, todo = prepare(spec, store, spec.n_robots, chunk, lambda: validate(spec, threads=threads))
-    return Plan(spec, store, run_meta, metadata(spec, run_meta), todo)
+    probe = replace(spec, t_end=spec.dt)  # one step of robot 0: the schema of every part
+    ready = prepare(
+        spec, store, spec.n_robots, chunk, lambda: validate(spec, threads=threads),
+        lambda: schemas(*simulate_chunk(probe, 0, 1, threads=threads)),
+    )  # fmt: skip
+    return Plan(spec, store, *ready)
 
 
-def prepare(spec, store, total: int, chunk: int, check) -> tuple[dict, list[tuple[int, int]]]:
-    """What every plan does, for robots or teams: refuse a store holding another sweep, `check()`
-    the whole design, record the spec, and list the unfinished chunks of `total` items."""
-    stored = store.read_spec()
+def prepare(spec, store, total: int, chunk: int, check, probe) -> tuple:
+    """What every plan does, for robots or teams, under the directory's lock: refuse a store
+    holding another sweep, `check()` the whole design, record the spec, verify the parts there
+    (moving damaged ones aside; `probe()` gives the schemas of the two tables), and list the
+    unfinished chunks of `total` items. Returns (run, meta, todo, lock, moved)."""
+    stored = store.read_spec()  # a file or a foreign directory refused before the lock is made in it
     if stored is not None:
         _refuse_other(store, spec, *stored)
-    check()
-    run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
-    store.initialize(spec, run_meta)
-    store.clean()
-    gaps = _gaps(store.finished(), total)
+    check()  # depends on the spec only: nothing is created for a spec the core refuses
+    created = not store.root.exists()
+    lock = store.lock().acquire()
+    try:
+        stored = store.read_spec()  # again, under the lock: another run may have begun meanwhile
+        if stored is not None:
+            _refuse_other(store, spec, *stored)
+        run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
+        meta = metadata(spec, run_meta)
+        store.initialize(spec, run_meta)
+        store.clean()
+        moved = store.repair(total, meta, probe() if store.finished() else None)
+        gaps = _gaps(store.finished(), total)
+    except BaseException:
+        lock.release()
+        if created:
+            try:
+                store.root.rmdir()  # only if it holds nothing: ours, made a moment ago
+            except OSError:
+                pass
+        raise
     todo = [(a, min(a + chunk, stop)) for start, stop in gaps for a in range(start, stop, chunk)]
-    return run_meta, todo
+    return run_meta, meta, todo, lock, tuple(moved)
 
 
 def write(
@@ -95,6 +138,7 @@ def write(
     """Write each (start, stop, robots, switches) as it comes, with the progress line; the one writer of
     a sweep, whichever way its chunks were computed."""
     spec = plan.spec
+    report_moved(plan.moved, stream)
     bar = Progress(spec.n_robots, plan.done, label=spec.name, stream=stream) if progress else None
     for a, b, robots, switches in chunks:
         plan.store.write(a, b, robots, switches, plan.meta)
@@ -103,6 +147,12 @@ def write(
     if bar:
         bar.close()
     return plan.store
+
+
+def report_moved(moved, stream=None) -> None:
+    """Say which parts a resume moved to DIR/damaged/ (their chunks run again)."""
+    for line in moved:
+        print(f"note: moved aside, its chunk runs again: {line}", file=stream or sys.stderr)
 
 
 def run(
@@ -115,10 +165,90 @@ def run(
     stream=None,
 ) -> Store:
     """Run (or finish) `spec` into directory `out`; returns the Store of the finished sweep."""
-    ready = plan(spec, out, chunk=chunk, threads=threads)
-    design = sampling.Design(spec)
-    chunks = ((a, b, *simulate_chunk(spec, a, b, design, threads=threads)) for a, b in ready.todo)
-    return write(ready, chunks, progress=progress, stream=stream)
+    threads = None if threads is None else integer("threads", threads, 1, MAX_THREADS)
+    with plan(spec, out, chunk=chunk, threads=threads) as ready:
+        design = sampling.Design(spec)
+        chunks = ((a, b, *simulate_chunk(spec, a, b, design, threads=threads)) for a, b in ready.todo)
+        return write(ready, chunks, progress=progress, stream=stream)
+
+
+@dataclass(frozen=True)
+class Size:
+    """What a sweep will take, from its spec and a short calibration run (`estimate`)."""
+
+    robots: int
+    robot_steps: int
+    seconds_per_core: float  # the calibration's robot-steps/s on one core, over robot_steps
+    disk: float  # bytes of the dataset
+    calibration: str  # how it was measured
+
+    def describe(self, cores: int | None) -> str:
+        time = (
+            f"{_clock(self.seconds_per_core / cores)} on {cores} cores"
+            if cores
+            else f"{_clock(self.seconds_per_core)} of one core"
+        )
+        return (
+            f"size: {self.robots:,} robots, {self.robot_steps:.3g} robot-steps; estimated"
+            f" {size(self.disk)} on disk and {time} ({self.calibration})"
+        )
+
+
+CALIBRATION_STEPS = 2_000_000  # robot-steps of the calibration run: a few tenths of a second
+
+
+def estimate(spec: Spec, chunk: int = 1024) -> Size:
+    """The sweep's size, and its disk and time from running its first robots for a short while
+    (up to CALIBRATION_STEPS robot-steps on one thread, written to parquet in memory)."""
+    n_steps = math.floor(spec.t_end / spec.dt + 0.5)
+    k = min(16, spec.n_robots)
+    steps = max(1, min(n_steps, CALIBRATION_STEPS // k))
+    short = replace(spec, t_end=steps * spec.dt)
+    validate(spec, threads=1, stop=k)  # a refusal of these robots named by its spec key
+    simulate_chunk(replace(spec, t_end=spec.dt), 0, 1, threads=1)  # the first call's costs apart
+    start = time.perf_counter()
+    robots, switches = simulate_chunk(short, 0, k, threads=1)
+    seconds = time.perf_counter() - start
+    return _size(spec.n_robots, spec.n_robots * n_steps, k * steps, seconds, robots, switches,
+                 n_steps / steps, spec.log_switches, k, chunk)  # fmt: skip
+
+
+def _size(n, robot_steps, ran, seconds, robots, switches, scale, log_switches, k, chunk) -> Size:
+    """A Size from a calibration that ran `ran` robot-steps of `k` items in `seconds`; the switch
+    log of the whole run is taken as the calibration's, `scale` times longer, capped by log_switches."""
+
+    def parquet_bytes(frame):
+        sink = io.BytesIO()
+        pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), sink, compression="zstd")
+        return sink.tell()
+
+    def marginal(frame):  # bytes per row past a part's fixed cost (footer, schema, spec)
+        if len(frame) < 2:
+            return parquet_bytes(frame) / max(len(frame), 1), 0.0
+        half = len(frame) // 2
+        whole, first = parquet_bytes(frame), parquet_bytes(frame.iloc[:half])
+        per_row = max(whole - first, 0) / (len(frame) - half)
+        return per_row, max(whole - per_row * len(frame), 0.0)
+
+    per_item, fixed = marginal(robots)
+    per_switch, fixed_switch = marginal(switches) if len(switches) else (40.0, 0.0)
+    rows = min(log_switches, len(switches) / k * scale)
+    parts = -(-n // chunk)
+    rate = ran / max(seconds, 1e-9)
+    return Size(
+        n, int(robot_steps), robot_steps / rate,
+        n * (per_item + rows * per_switch) + parts * (fixed + fixed_switch),
+        f"calibrated on {k} for {int(ran):,} robot-steps: {rate / 1e6:.3g} M robot-steps/s on one core",
+    )  # fmt: skip
+
+
+def _clock(seconds: float) -> str:
+    if seconds >= 86400 * 365:
+        return f"{seconds / (86400 * 365):.3g} years"
+    if seconds >= 86400:
+        return f"{seconds / 86400:.3g} days"
+    seconds = round(seconds)
+    return f"{seconds // 3600}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
 
 
 def simulate_chunk(
@@ -166,11 +296,13 @@ def simulate_chunk(
     return robots, switches
 
 
-def validate(spec: Spec, *, threads: int | None = None) -> None:
-    """Run every robot of the design through the core for one step; name the spec key of a refusal."""
+def validate(spec: Spec, *, threads: int | None = None, stop: int | None = None) -> None:
+    """Run every robot of the design (or robots 0..stop-1) through the core for one step; name
+    the spec key of a refusal."""
     design = sampling.Design(spec)
-    for start in range(0, spec.n_robots, _VALIDATE_CHUNK):
-        where, cols = sampling.robots(spec, start, min(start + _VALIDATE_CHUNK, spec.n_robots), design)
+    stop = spec.n_robots if stop is None else stop
+    for start in range(0, stop, _VALIDATE_CHUNK):
+        where, cols = sampling.robots(spec, start, min(start + _VALIDATE_CHUNK, stop), design)
         for arm, setting in enumerate(spec.arm_settings):
             mask = where.arm == arm
             if not mask.any():
@@ -187,7 +319,7 @@ def validate(spec: Spec, *, threads: int | None = None) -> None:
 def _named(
     spec: Spec, exc: InvalidInputError, where: sampling.Ids, mask, supervisor: str
 ) -> InvalidInputError:
-    message = str(exc)
+    message = compact_numbers(str(exc))
     if message.startswith("world."):  # a setting of the [world] table, named by the core
         return InvalidInputError(message)
     match = _CORE_MESSAGE.match(message)
@@ -195,6 +327,8 @@ def _named(
         return InvalidInputError(f"spec: {message}")
     column, index = match[1], int(match[2])
     robot = int(where.robot[mask][index])
+    # the core's index is the row of this arm's batch: name the robot by its id, as `at` does
+    message = f"{column}[{robot}] = " + message[match.end() :]
     sample, replicate = int(where.sample[mask][index]), int(where.replicate[mask][index])
     at = f"robot {robot} (sample {sample}, replicate {replicate})"
     if column == "c_m" and column not in spec.params and spec.world is not None:
