@@ -99,10 +99,11 @@ def text(table: pd.DataFrame) -> list[str]:
     lines = []
     for row in table.itertuples():
         lines.append(
-            f"  {row.arm_name}: {row.robots} robots rerun at dt/2 = {row.dt / 2:g} s: {100 * row.changed:.1f} % "
-            f"change status, n_switch, settled or a claim (n_switch {100 * row.n_switch_changed:.1f} %, "
-            f"settled {100 * row.settled_changed:.1f} %); largest t_enter change {row.t_enter_max_change:.3g} s; "
-            f"energy drift median {row.energy_drift_median:.2g}, max {row.energy_drift_max:.2g}; "
+            f"  {row.arm_name}: {row.robots} robots rerun at dt/2 = {row.dt / 2:g} s: "
+            f"{100 * row.changed:.1f} % change status, n_switch, settled or a claim "
+            f"(n_switch {100 * row.n_switch_changed:.1f} %, settled {100 * row.settled_changed:.1f} %); "
+            f"largest t_enter change {row.t_enter_max_change:.3g} s; energy drift median "
+            f"{row.energy_drift_median:.2g}, max {row.energy_drift_max:.2g}; "
             f"inaccurate {100 * row.inaccurate:.1f} %"
         )
     return lines
