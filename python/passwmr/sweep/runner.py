@@ -22,7 +22,6 @@ from __future__ import annotations
 import datetime as _dt
 import io
 import math
-import re
 import sys
 import time
 from collections.abc import Iterable
@@ -36,7 +35,7 @@ import scipy
 
 from .._core import __version__
 from .._simulate import MAX_THREADS, integer, simulate, size
-from ..errors import InvalidInputError, compact_numbers
+from ..errors import InvalidInputError, compact_numbers, value_text
 from . import sampling
 from .bounds import bound_columns
 from .dataset import Lock, Store, metadata, schemas
@@ -48,7 +47,6 @@ ID_COLUMNS = (
 )  # fmt: skip
 _VALIDATE_CHUNK = 1 << 16
 _MAX_CHUNK = 1 << 24  # robots per part
-_CORE_MESSAGE = re.compile(r"^(\w+)\[(\d+)\] = ")
 
 
 def versions() -> dict[str, str]:
@@ -320,26 +318,28 @@ def _named(
     spec: Spec, exc: InvalidInputError, where: sampling.Ids, mask, supervisor: str
 ) -> InvalidInputError:
     message = compact_numbers(str(exc))
-    if message.startswith("world."):  # a setting of the [world] table, named by the core
-        return InvalidInputError(message)
-    match = _CORE_MESSAGE.match(message)
-    if not match:
-        return InvalidInputError(f"spec: {message}")
-    column, index = match[1], int(match[2])
+    if exc.row is None:  # a setting, not one robot's value
+        if message.startswith("world."):  # a setting of the [world] table, named by the core
+            return InvalidInputError(message, column=exc.column, value=exc.value, reason=exc.reason)
+        return InvalidInputError(f"spec: {message}", column=exc.column, value=exc.value, reason=exc.reason)
+    column, index = exc.column, exc.row
     robot = int(where.robot[mask][index])
     # the core's index is the row of this arm's batch: name the robot by its id, as `at` does
-    message = f"{column}[{robot}] = " + message[match.end() :]
+    message = f"{column}[{robot}] = {value_text(exc.value)}: {exc.reason}"
+    what = {"column": column, "row": robot, "value": exc.value, "reason": exc.reason}
     sample, replicate = int(where.sample[mask][index]), int(where.replicate[mask][index])
     at = f"robot {robot} (sample {sample}, replicate {replicate})"
     if column == "c_m" and column not in spec.params and spec.world is not None:
         return InvalidInputError(
             f'sweep.supervisor = "{supervisor}": {at}: {message}; set params.c_m (the bound (15) does'
-            ' not apply in a [world]) or use supervisor "dwell"'
+            ' not apply in a [world]) or use supervisor "dwell"',
+            **what,
         )
     if column == "c_m" and column not in spec.params:
         return InvalidInputError(
             f'sweep.supervisor = "{supervisor}": {at}: {message}; keep cm_bound > 0 over the swept '
-            'theta1, theta2, k_v, delta_o, delta_m, set params.c_m, or use supervisor "dwell"'
+            'theta1, theta2, k_v, delta_o, delta_m, set params.c_m, or use supervisor "dwell"',
+            **what,
         )
     if column in spec.params:
         key = f"params.{column}"
@@ -349,7 +349,7 @@ def _named(
         key = "initial.radius"
     else:
         key = f"params.{column}"  # a default the spec did not override
-    return InvalidInputError(f"{key}: {at}: {message}")
+    return InvalidInputError(f"{key}: {at}: {message}", **what)
 
 
 def _refuse_other(store: Store, spec: Spec, stored: Spec, run: dict) -> None:

@@ -42,7 +42,6 @@ claims) and DIR/switches/part-A-B.parquet, written by the single-robot Store (da
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -51,7 +50,7 @@ import pandas as pd
 
 from .._bounds import cm_bound
 from .._simulate import MAX_THREADS, integer
-from ..errors import InvalidInputError, compact_numbers
+from ..errors import InvalidInputError, compact_numbers, value_text
 from ..team import simulate_team
 from ..team._columns import TEAM_LEVEL
 from . import sampling
@@ -84,7 +83,6 @@ CLAIM_COLUMNS = ("theta_err_max", "decoupled", "hypothesis_ok", "entered", "at_m
 _ROBOT_STREAM = 5  # sampling.py uses streams 1-4
 _LANES = ("radius", "angle", *ROBOT_KEYS)  # one counter lane per drawn quantity of a robot
 _BASE = {"initial": {"x0": 0.0, "y0": 0.0, "theta0": 0.0}}  # what spec.parse needs besides [sweep]
-_CORE_MESSAGE = re.compile(r"^(\w+)\[(\d+)\] = ")
 _BLOCK = 1 << 14  # teams per call when validating
 
 
@@ -600,13 +598,13 @@ def _named(
     spec: TeamSpec, exc: InvalidInputError, where: sampling.Ids, long: dict, graph: str, supervisor: str
 ):
     message = compact_numbers(str(exc))
-    match = _CORE_MESSAGE.match(message)
-    if not match:
-        return InvalidInputError(f"spec: {message}")
-    column, row = match[1], int(match[2])
+    if exc.row is None:  # a setting, not one robot's value
+        return InvalidInputError(f"spec: {message}", column=exc.column, value=exc.value, reason=exc.reason)
+    column, row = exc.column, exc.row
     team = int(long["team"][row])
     # the core's index is the row of the long table: name the robot by its place in the team
-    message = f"{column}[{int(long['robot'][row])}] = " + message[match.end() :]
+    message = f"{column}[{int(long['robot'][row])}] = {value_text(exc.value)}: {exc.reason}"
+    what = {"column": column, "row": int(long["robot"][row]), "value": exc.value, "reason": exc.reason}
     i = int(np.searchsorted(where.robot, team))
     n = int((long["team"] == team).sum())
     at = f"team {team} (n = {n}, graph {graph}, sample {where.sample[i]}, replicate {where.replicate[i]})"
@@ -614,7 +612,8 @@ def _named(
         return InvalidInputError(
             f'sweep.supervisor = "{supervisor}": {at}: {message}; the team bound shrinks with n for the'
             " complete graph: keep it > 0 over the swept sizes (a smaller params.delta_m), set params.c_m,"
-            ' or use supervisor "dwell"'
+            ' or use supervisor "dwell"',
+            **what,
         )
     if column in ("x0", "y0"):
         key = "team.spread"
@@ -624,7 +623,7 @@ def _named(
         key = f"initial.{column}"
     else:
         key = f"params.{column}"  # set by the spec, or a default it did not override
-    return InvalidInputError(f"{key}: {at}: {message}")
+    return InvalidInputError(f"{key}: {at}: {message}", **what)
 
 
 # --- figures ------------------------------------------------------------------------------------
