@@ -10,7 +10,7 @@ use crate::potential::Potential;
 use crate::potential::Quadratic;
 use crate::sensor::Sensor;
 use crate::sphere_world::{SphereWorld, World};
-use crate::stability::check_step;
+use crate::stability::{SwitchingLoop, polar_modes, switching_modes, unstable};
 use crate::supervisor::{Supervisor, SupervisorKind};
 
 /// The input columns, in the order the binding passes them: the paper's, then the robustness
@@ -389,10 +389,46 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
             if let Some(world) = &settings.world {
                 in_free_space(world, &robot, i)?;
             }
-            check_step(&robot, settings.controller, settings.dt, i)?;
+            check_step(&robot, settings, i)?;
             Ok(robot)
         })
         .collect()
+}
+
+/// Refuse robot i if a mode of its loop is outside RK4's stability region at the step
+/// (stability.rs). Sampled control (n_c > 0) is exempt: RK4 then integrates the plant under a
+/// held input, and a loop that the zero-order hold destabilizes is the physics under study.
+fn check_step(robot: &Robot, settings: &Settings, i: usize) -> Result<(), Error> {
+    if robot.n_c > 0 {
+        return Ok(());
+    }
+    let (p, e) = (robot.plant, robot.estimate);
+    let modes = match settings.controller {
+        Controller::Switching => switching_modes(&SwitchingLoop {
+            m: p.m,
+            inertia: p.inertia,
+            b: robot.gains.b,
+            k_v: robot.potential.k_v,
+            b_w: robot.gains.b_w,
+            k_w: robot.gains.k_w,
+        }),
+        Controller::Polar => polar_modes(
+            robot.polar.k_inner,
+            e.m / p.m,
+            e.inertia / p.inertia,
+            robot.polar.k_rho,
+            robot.polar.k_alpha,
+        ),
+    };
+    match unstable(&modes, settings.dt) {
+        Some((field, value, reason)) => Err(Error::InvalidValue {
+            field,
+            robot: i,
+            value,
+            reason,
+        }),
+        None => Ok(()),
+    }
 }
 
 /// The start and the goal of a robot must lie in the sphere world's free space.

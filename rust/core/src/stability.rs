@@ -1,12 +1,10 @@
 //! The step against RK4's stability region: a robot whose closed loop, linearized at rest, has
 //! a mode lambda with |R(lambda dt)| > 1 is integrated as a growing oscillation that the plant
 //! does not have (the fig4 preset at dt = 0.02 reached phi_v = 5.8e149 with status "ok"). Such
-//! robots are refused before the run, naming the gain, the step and the largest stable step.
+//! robots are refused before the run (params.rs), naming the gain, the step and the largest
+//! stable step.
 
 use nalgebra::Complex;
-
-use crate::error::Error;
-use crate::params::{Controller, Robot};
 
 /// RK4's amplification of the mode lambda over one step: |R(z)|, z = lambda dt,
 /// R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24.
@@ -29,79 +27,90 @@ fn oscillator(a: f64, b: f64, k: f64) -> [Complex<f64>; 2] {
     }
 }
 
-/// A loop of the robot: the column that sets its speed, its equation, and its modes.
+/// A mode of the robot's closed loop: the column that sets its speed (and its value), the
+/// loop's equation, and the root lambda.
 pub struct Mode {
     pub column: &'static str,
+    pub value: f64,
     pub equation: &'static str,
     pub lambda: Complex<f64>,
 }
 
-/// The modes of the robot's closed loop linearized at rest: under (6), the v-loop
-/// m s^2 + b s + k_v (along the heading, from (8)) and the w-loop I s^2 + b_w s + k_w (9) (the
-/// decoupling terms vanish at rest). The polar baseline's inner loops relax at k_inner m_hat/m
-/// and k_inner I_hat/I; its kinematic law at about k_rho and k_alpha + k_rho.
-pub fn modes(robot: &Robot, controller: Controller) -> Vec<Mode> {
-    let p = robot.plant;
-    match controller {
-        Controller::Switching => {
-            let g = robot.gains;
-            let k_v = robot.potential.k_v;
-            // name the gain that makes the loop fast: damping or stiffness
-            let v = if g.b * g.b > 4.0 * p.m * k_v {
-                "b"
-            } else {
-                "k_v"
-            };
-            let w = if g.b_w * g.b_w > 4.0 * p.inertia * g.k_w {
-                "b_w"
-            } else {
-                "k_w"
-            };
-            let mut out = Vec::with_capacity(4);
-            for lambda in oscillator(p.m, g.b, k_v) {
-                out.push(Mode {
-                    column: v,
-                    equation: "m s^2 + b s + k_v = 0",
-                    lambda,
-                });
-            }
-            for lambda in oscillator(p.inertia, g.b_w, g.k_w) {
-                out.push(Mode {
-                    column: w,
-                    equation: "inertia s^2 + b_w s + k_w = 0",
-                    lambda,
-                });
-            }
-            out
-        }
-        Controller::Polar => {
-            let g = robot.polar;
-            let e = robot.estimate;
-            let real = |column, equation, rate: f64| Mode {
-                column,
-                equation,
-                lambda: Complex::new(-rate, 0.0),
-            };
-            vec![
-                real(
-                    "k_inner",
-                    "v' = k_inner m_hat/m (v_ref - v)",
-                    g.k_inner * e.m / p.m,
-                ),
-                real(
-                    "k_inner",
-                    "w' = k_inner inertia_hat/inertia (w_ref - w)",
-                    g.k_inner * e.inertia / p.inertia,
-                ),
-                real("k_rho", "rho' = -k_rho rho", g.k_rho),
-                real(
-                    "k_alpha",
-                    "alpha' = -(k_alpha + k_rho) alpha",
-                    g.k_alpha + g.k_rho,
-                ),
-            ]
-        }
-    }
+/// The gains and masses of the switching law's loops (6).
+pub struct SwitchingLoop {
+    pub m: f64,
+    pub inertia: f64,
+    pub b: f64,
+    pub k_v: f64,
+    pub b_w: f64,
+    pub k_w: f64,
+}
+
+/// The loop of (6) linearized at rest: the v-loop m s^2 + b s + k_v (along the heading, from
+/// (8)) and the w-loop I s^2 + b_w s + k_w (9); the decoupling terms vanish at rest.
+pub fn switching_modes(l: &SwitchingLoop) -> Vec<Mode> {
+    // name the gain that makes each loop fast: its damping or its stiffness
+    let (v, v_value) = if l.b * l.b > 4.0 * l.m * l.k_v {
+        ("b", l.b)
+    } else {
+        ("k_v", l.k_v)
+    };
+    let (w, w_value) = if l.b_w * l.b_w > 4.0 * l.inertia * l.k_w {
+        ("b_w", l.b_w)
+    } else {
+        ("k_w", l.k_w)
+    };
+    let v_loop = oscillator(l.m, l.b, l.k_v).map(|lambda| Mode {
+        column: v,
+        value: v_value,
+        equation: "m s^2 + b s + k_v = 0",
+        lambda,
+    });
+    let w_loop = oscillator(l.inertia, l.b_w, l.k_w).map(|lambda| Mode {
+        column: w,
+        value: w_value,
+        equation: "inertia s^2 + b_w s + k_w = 0",
+        lambda,
+    });
+    v_loop.into_iter().chain(w_loop).collect()
+}
+
+/// The polar baseline's rates: its inner loops relax at k_inner m_hat/m and
+/// k_inner I_hat/I, its kinematic law at about k_rho and k_alpha + k_rho.
+pub fn polar_modes(
+    k_inner: f64,
+    m_ratio: f64,
+    inertia_ratio: f64,
+    k_rho: f64,
+    k_alpha: f64,
+) -> Vec<Mode> {
+    let real = |column, value, equation, rate: f64| Mode {
+        column,
+        value,
+        equation,
+        lambda: Complex::new(-rate, 0.0),
+    };
+    vec![
+        real(
+            "k_inner",
+            k_inner,
+            "v' = k_inner m_hat/m (v_ref - v)",
+            k_inner * m_ratio,
+        ),
+        real(
+            "k_inner",
+            k_inner,
+            "w' = k_inner inertia_hat/inertia (w_ref - w)",
+            k_inner * inertia_ratio,
+        ),
+        real("k_rho", k_rho, "rho' = -k_rho rho", k_rho),
+        real(
+            "k_alpha",
+            k_alpha,
+            "alpha' = -(k_alpha + k_rho) alpha",
+            k_alpha + k_rho,
+        ),
+    ]
 }
 
 /// The largest step h with |R(lambda h)| <= 1 (RK4's region is star-shaped about 0 along the
@@ -119,47 +128,23 @@ pub fn largest_stable_step(lambda: Complex<f64>) -> f64 {
     lo
 }
 
-/// Refuse robot i if a mode of its loop is outside RK4's stability region at step dt. Sampled
-/// control (n_c > 0) is exempt: RK4 then integrates the plant under a held input, and a loop
-/// that the zero-order hold destabilizes is the physics under study, not an artefact.
-pub fn check_step(robot: &Robot, controller: Controller, dt: f64, i: usize) -> Result<(), Error> {
-    if robot.n_c > 0 {
-        return Ok(());
-    }
-    let modes = modes(robot, controller);
-    let worst = modes
-        .iter()
-        .max_by(|a, b| rk4_gain(a.lambda * dt).total_cmp(&rk4_gain(b.lambda * dt)));
-    match worst {
-        Some(mode) if rk4_gain(mode.lambda * dt) > 1.0 => Err(Error::InvalidValue {
-            field: mode.column,
-            robot: i,
-            value: column_value(robot, mode.column),
-            reason: format!(
-                "with dt = {dt} the loop {} (|lambda| = {:.4} rad/s) is outside RK4's stability \
-                 region (dt*|lambda| = {:.3}, |R| = {:.4} > 1); needs dt < {:.4e}",
-                mode.equation,
-                mode.lambda.norm(),
-                dt * mode.lambda.norm(),
-                rk4_gain(mode.lambda * dt),
-                largest_stable_step(mode.lambda),
-            ),
-        }),
-        _ => Ok(()),
-    }
-}
-
-fn column_value(robot: &Robot, column: &str) -> f64 {
-    match column {
-        "b" => robot.gains.b,
-        "k_v" => robot.potential.k_v,
-        "b_w" => robot.gains.b_w,
-        "k_w" => robot.gains.k_w,
-        "k_inner" => robot.polar.k_inner,
-        "k_rho" => robot.polar.k_rho,
-        "k_alpha" => robot.polar.k_alpha,
-        _ => f64::NAN,
-    }
+/// The mode that RK4 at step dt amplifies (|R(lambda dt)| > 1), if any, as (column, value,
+/// reason) for the refusal; the worst one where several are.
+pub fn unstable(modes: &[Mode], dt: f64) -> Option<(&'static str, f64, String)> {
+    let gain = |m: &Mode| rk4_gain(m.lambda * dt);
+    let worst = modes.iter().max_by(|a, b| gain(a).total_cmp(&gain(b)))?;
+    (gain(worst) > 1.0).then(|| {
+        let reason = format!(
+            "with dt = {dt} the loop {} (|lambda| = {:.4} rad/s) is outside RK4's stability region \
+             (dt*|lambda| = {:.3}, |R| = {:.4} > 1); needs dt < {:.4e}",
+            worst.equation,
+            worst.lambda.norm(),
+            dt * worst.lambda.norm(),
+            gain(worst),
+            largest_stable_step(worst.lambda),
+        );
+        (worst.column, worst.value, reason)
+    })
 }
 
 #[cfg(test)]

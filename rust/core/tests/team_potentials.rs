@@ -3,7 +3,7 @@
 
 mod team_common;
 
-use passwmr_core::team::supervisor::velocity_gain;
+use passwmr_core::team::bounds::velocity_gain;
 use passwmr_core::team::{Graph, Potentials, potentials};
 use team_common::Stream;
 

@@ -6,11 +6,11 @@
 //! T_sigma, and outside the level set of phi_bar_v (or sigma != 1). docs/team.md is the contract.
 
 pub mod batch;
+pub mod bounds;
 pub mod control;
 pub mod params;
 pub mod potentials;
 pub mod run;
-pub mod supervisor;
 
 pub use batch::run_teams;
 pub use params::{TEAM_COLUMNS, TEAM_LEVEL, Team, teams_from_columns};

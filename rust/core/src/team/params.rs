@@ -15,9 +15,9 @@ use crate::control::Gains;
 use crate::error::Error;
 use crate::model::{Plant, State};
 use crate::params::Settings;
-use crate::supervisor::SupervisorKind;
+use crate::supervisor::{Supervisor, SupervisorKind};
+use crate::team::bounds::{cm_bound_team, kappa_max_team};
 use crate::team::potentials::{Graph, Potentials};
-use crate::team::supervisor::cm_bound_team;
 
 /// The input columns, in the order the binding passes them.
 pub const TEAM_COLUMNS: [&str; 22] = [
@@ -315,4 +315,23 @@ fn build_team<'a>(
         tau_d: get("tau_d"),
         c_m,
     })
+}
+
+/// The centralized supervisor: the single robot's rule with the team's constants (bounds.rs).
+impl Team {
+    /// kappa_max of condition 1); NaN (never slow enough) when c_m is NaN.
+    pub fn kappa_max(&self) -> f64 {
+        kappa_max_team(self.gains.b, self.c_m, self.delta_o, self.m_min(), self.n())
+    }
+
+    /// The single robot's decision rule with the team's thresholds.
+    pub fn supervisor(&self, kind: SupervisorKind, dt: f64) -> Supervisor {
+        Supervisor {
+            kind,
+            kappa_max: self.kappa_max(),
+            level: self.delta_o * self.delta_o,
+            delta_m: self.delta_m,
+            n_d: (self.tau_d / dt).round() as u64,
+        }
+    }
 }

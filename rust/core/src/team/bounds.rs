@@ -1,4 +1,5 @@
-//! The centralized supervisor of a team, Theorem 1 carried over to p_e space (Sec. V).
+//! The constants of the team's centralized supervisor, Theorem 1 carried over to p_e space
+//! (Sec. V); the supervisor itself is [`crate::team::params::Team::supervisor`].
 //!
 //! The decision itself is the single robot's ([`crate::supervisor::Supervisor`]) with team
 //! quantities put in: kappa_bar_v = sum_k m_k v_k^2 / 2 for kappa_v, phi_bar_v(p_e) for phi_v,
@@ -22,8 +23,6 @@
 use std::f64::consts::PI;
 
 use crate::bounds::cm_bound;
-use crate::supervisor::{Supervisor, SupervisorKind};
-use crate::team::params::Team;
 use crate::team::potentials::Potentials;
 
 /// lambda = 2 + 2 cos(pi/n): ||v_e||^2 <= lambda sum_k v_k^2 for the chain differences v_e.
@@ -46,22 +45,4 @@ pub fn cm_bound_team(
 ) -> f64 {
     let stiffness = potentials.k_v * potentials.graph.level_stiffness(n);
     cm_bound(stiffness, theta[0], theta[1], delta_o, delta_m)
-}
-
-impl Team {
-    /// kappa_max of condition 1); NaN (never slow enough) when c_m is NaN.
-    pub fn kappa_max(&self) -> f64 {
-        kappa_max_team(self.gains.b, self.c_m, self.delta_o, self.m_min(), self.n())
-    }
-
-    /// The single robot's decision rule with the team's thresholds.
-    pub fn supervisor(&self, kind: SupervisorKind, dt: f64) -> Supervisor {
-        Supervisor {
-            kind,
-            kappa_max: self.kappa_max(),
-            level: self.delta_o * self.delta_o,
-            delta_m: self.delta_m,
-            n_d: (self.tau_d / dt).round() as u64,
-        }
-    }
 }
