@@ -1,4 +1,4 @@
-"""Throughput of passwmr.simulate against what a user would write instead (issue 6).
+"""Throughput of passwmr against what a user would write instead (issues 6 and 16).
 
 On one problem (16,384 robots with random gains, theta_2 and initial conditions, the "theorem"
 supervisor, dt = 1e-3, 10 s, summary outputs only) it times passwmr, a numba kernel
@@ -6,11 +6,18 @@ supervisor, dt = 1e-3, 10 s, summary outputs only) it times passwmr, a numba ker
 (passwmr.reference.simulate, the reference integrator, which is vectorized over robots), checks that
 the three agree on every robot's switch count and final state, and measures thread scaling, the cost
 per robot-step from 10^3 to 10^6 robots, the peak RSS of 10^6 robots and the Python overhead of one
-call.
+call. That is the "gentle" workload. The workloads users run (benchmarks/workloads.py) follow, each
+against a numba kernel of the same algorithm and compared robot for robot: "main" (the default
+sweep's own robots, both supervisors, 30 s), "team" (fig6-like teams of 4 and 16, chain and complete
+graphs) and "noise" (the robustness-noise sweep's robots, the same SplitMix64 noise streams).
 
-    python benchmarks/throughput.py                  # the full benchmark, a few minutes
-    python benchmarks/throughput.py --quick          # agreement only, no timing claims (CI)
+    python benchmarks/throughput.py                  # every workload, about 10 minutes on 2 cores
+    python benchmarks/throughput.py --workload main  # one workload (repeat the option for more)
+    python benchmarks/throughput.py --size tiny      # tiny sizes, one run each: agreement, no timing claims
+    python benchmarks/throughput.py --quick          # the gentle agreement only (CI)
     python benchmarks/throughput.py --json out.json  # also write the results
+
+Every workload ends with a line `summary: workload=NAME key=value ...` (ns per robot-step: medians).
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ import passwmr
 from passwmr import reference
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # numba_kernel.py beside this file
+import workloads
 
 DT = 1e-3
 STATE = ("x", "y", "theta", "v", "w")
@@ -284,6 +292,18 @@ def warm_numba() -> float:
     return time.perf_counter() - start
 
 
+def warm_workloads() -> float:
+    """Compile every numba kernel the workloads use (both supervisors, noisy and not, teams)."""
+    start = time.perf_counter()
+    warm_numba()
+    small = robots(4)
+    numba_kernel = __import__("numba_kernel")
+    numba_kernel.simulate(small, dt=DT, t_end=10 * DT, supervisor="dwell")
+    numba_kernel.simulate({**small, "noise_x": np.full(4, 1e-3)}, dt=DT, t_end=10 * DT)
+    workloads.run_team_numba(workloads.teams(2, 4, "chain"), "chain", 10 * DT, DT)
+    return time.perf_counter() - start
+
+
 def quick(results: dict) -> bool:
     n, t_end = 256, 5.0
     columns = robots(n)
@@ -349,6 +369,13 @@ def full(results: dict, n: int, t_end: float, n_numpy: int) -> bool:
     print(f"threads 1 -> 2: {scaling:.2f}x")
     results.update(numba_compile_s=compile_s, timings=table, numba_over_passwmr=vs_numba,
                    numpy_over_passwmr=vs_numpy, speedup_1_to_2_threads=scaling)  # fmt: skip
+    medians = {k: ns_per_step(statistics.median(v["times_s"]), v["robots"], t_end) for k, v in table.items()}
+    numba_key = next(k for k in table if k.startswith("numba"))
+    gentle = {"robots": n, "steps": steps, "passwmr_2t_ns": medians["passwmr threads=None"],
+              "passwmr_1t_ns": medians["passwmr threads=1"], "numba_ns": medians[numba_key]}  # fmt: skip
+    gentle["numba_over_passwmr"] = gentle["numba_ns"] / gentle["passwmr_2t_ns"]
+    results.setdefault("workloads", {})["gentle"] = gentle
+    print_summary("gentle", gentle)
 
     ok, line, detail = agreement(core, numba_out, numpy_out, n, n_numpy)
     same_threads = all(np.array_equal(core[c], core_1[c]) for c in (*STATE, "n_switch"))
@@ -400,6 +427,167 @@ def passwmr_pool_size() -> int:
     return int(env) if env.isdigit() and int(env) > 0 else machine()["usable_cpus"]
 
 
+# -- the workloads users run (issue 16) --------------------------------------------------------------
+
+# Sizes of each workload: robots (teams: robots per graph and team size), horizon (None: the spec's), and
+# the gentle robots timed for the main job's ratio when the gentle workload itself does not run.
+SIZES = {
+    "full": {"main": 8192, "noise": 2048, "team": 1024, "team_t_end": 10.0, "gentle": (16384, 10.0)},
+    "small": {"main": 2048, "noise": 512, "team": 256, "team_t_end": 10.0, "gentle": (4096, 10.0)},
+    "tiny": {"main": 128, "noise": 128, "team": 64, "team_t_end": 10.0, "gentle": (256, 1.0)},
+}
+
+
+def timed_median(fn, repeats: int):
+    """(median wall time over `repeats` calls, every time, the last result)."""
+    _, times, out = timed(fn, repeats)
+    return statistics.median(times), times, out
+
+
+def print_summary(name: str, values: dict) -> None:
+    """The machine-readable line of a workload: `summary: workload=NAME key=value ...`."""
+    parts = [f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in values.items()]
+    print(f"summary: workload={name} " + " ".join(parts))
+
+
+def print_row(label: str, median: float, times, robot_steps: int) -> float:
+    ns = median / robot_steps * 1e9
+    print(f"    {label:34s} median {median:8.3f} s {ns:9.2f} ns/robot-step   runs "
+          + " ".join(f"{t:.2f}" for t in times))  # fmt: skip
+    return ns
+
+
+def three_ways(run_core, run_numba, robot_steps: int, repeats: int) -> tuple[dict, dict, dict]:
+    """passwmr on 2 threads and on 1, and numba: the medians (ns per robot-step) and the last outputs."""
+    import numba
+
+    out, ns = {}, {}
+    numba_label = f"numba prange ({numba.get_num_threads()} threads)"
+    for label, key, fn in (("passwmr threads=2", "passwmr_2t_ns", lambda: run_core(2)),
+                           ("passwmr threads=1", "passwmr_1t_ns", lambda: run_core(1)),
+                           (numba_label, "numba_ns", run_numba)):  # fmt: skip
+        median, times, out[key] = timed_median(fn, repeats)
+        ns[key] = print_row(label, median, times, robot_steps)
+    ns["numba_over_passwmr"] = ns["numba_ns"] / ns["passwmr_2t_ns"]
+    ns["speedup_1_to_2_threads"] = ns["passwmr_1t_ns"] / ns["passwmr_2t_ns"]
+    same = all(np.array_equal(out["passwmr_2t_ns"][c], out["passwmr_1t_ns"][c]) for c in workloads.STATE)
+    return ns, out, {"threads_bit_identical": bool(same)}
+
+
+def gentle_reference(size: str, repeats: int) -> float:
+    """ns per robot-step of the gentle robots on passwmr, 2 threads (median), for the main job's ratio."""
+    n, t_end = SIZES[size]["gentle"]
+    columns = robots(n)
+    median, _, _ = timed_median(lambda: run_passwmr(columns, t_end, threads=2), repeats)
+    return ns_per_step(median, n, t_end)
+
+
+def workload_main(results: dict, size: str, repeats: int, gentle_ns: float | None) -> bool:
+    spec, arms = workloads.sweep_arms("default.toml", SIZES[size]["main"])
+    n = sum(len(a[0]["x0"]) for a in arms)
+    steps = math.floor(spec.t_end / spec.dt + 0.5)
+    per_arm = ", ".join(f"{len(a[0]['x0'])} {a[1]['supervisor']}" for a in arms)
+    print(f"workload main: the default sweep's robots 0..{n - 1} (sweeps/default.toml through "
+          f"passwmr.sweep.sampling: {per_arm}), dt = {spec.dt:g}, {spec.t_end:g} s ({steps} steps), "
+          f"log_switches = {spec.log_switches}; {repeats} runs each, medians")  # fmt: skip
+    ns, out, extra = three_ways(lambda t: workloads.run_arms(arms, threads=t),
+                                lambda: workloads.run_arms_numba(arms), n * steps, repeats)  # fmt: skip
+    detail = workloads.compare(out["passwmr_2t_ns"], out["numba_ns"])
+    print("    " + workloads.describe(detail))
+
+    # The issue's split: robots whose whole state has decayed below 1e-154 (subnormal squares) and the rest.
+    decayed = workloads.decayed(out["passwmr_2t_ns"], arms)
+    split = {"decayed_fraction": float(decayed.mean())}
+    for name, keep in (("decayed", decayed), ("rest", ~decayed)):
+        part = workloads.subset_arms(arms, keep)
+        if not part:
+            continue
+        m = int(keep.sum())
+        core_t, core_times, _ = timed_median(lambda p=part: workloads.run_arms(p, threads=2), repeats)
+        numba_t, numba_times, _ = timed_median(lambda p=part: workloads.run_arms_numba(p), repeats)
+        label, work = f"{name} ({m} robots):", m * steps
+        split[f"{name}_passwmr_2t_ns"] = print_row(f"{label} passwmr threads=2", core_t, core_times, work)
+        split[f"{name}_numba_ns"] = print_row(f"{label} numba", numba_t, numba_times, work)
+    print(f"    {split['decayed_fraction']:.1%} of the robots end with every state component below "
+          f"{workloads.SUBNORMAL_SQUARE:g} (x - x_d, y - y_d, theta - theta_sigma, v, w)")  # fmt: skip
+
+    summary = {"robots": n, "steps": steps, **ns}
+    if gentle_ns is not None:
+        summary["gentle_passwmr_2t_ns"] = gentle_ns
+        summary["over_gentle"] = ns["passwmr_2t_ns"] / gentle_ns
+    summary.update(decayed_fraction=split["decayed_fraction"], agreement="OK" if detail["ok"] else "FAILED")
+    results.setdefault("workloads", {})["main"] = {**summary, **extra, "split": split, "agreement": detail}
+    print_summary("main", summary)
+    return detail["ok"]
+
+
+def workload_team(results: dict, size: str, repeats: int) -> bool:
+    rows, t_end = SIZES[size]["team"], SIZES[size]["team_t_end"]
+    steps = math.floor(t_end / DT + 0.5)
+    print(f"workload team: fig6-like teams (benchmarks/workloads.py teams), {rows} robots per configuration, "
+          f"theorem supervisor, dt = {DT:g}, {t_end:g} s ({steps} steps), log_switches = 0; {repeats} runs "
+          f"each, medians")  # fmt: skip
+    ok, table = True, {}
+    for team_size in (4, 16):
+        for graph in ("chain", "complete"):
+            columns = workloads.teams(rows // team_size, team_size, graph)
+            print(f"  {rows // team_size} teams of {team_size}, {graph} graph (k_v = {columns['k_v'][0]:g}, "
+                  f"delta_m = {columns['delta_m'][0]:.3g})")  # fmt: skip
+            ns, out, extra = three_ways(
+                lambda t, c=columns, g=graph: workloads.run_team(c, g, t_end, DT, threads=t),
+                lambda c=columns, g=graph: workloads.run_team_numba(c, g, t_end, DT), rows * steps, repeats,
+            )  # fmt: skip
+            detail = workloads.compare(out["passwmr_2t_ns"], out["numba_ns"], workloads.TEAM_EXACT,
+                                       effort=False)  # fmt: skip
+            print("    " + workloads.describe(detail, "team"))
+            ok &= detail["ok"]
+            name = f"team{team_size}_{graph}"
+            summary = {"robots": rows, "steps": steps, **ns, "agreement": "OK" if detail["ok"] else "FAILED"}
+            table[name] = {**summary, **extra, "agreement": detail}
+            print_summary(name, summary)
+    results.setdefault("workloads", {})["team"] = table
+    return ok
+
+
+def workload_noise(results: dict, size: str, repeats: int, gentle_ns: float | None) -> bool:
+    import numba_kernel
+
+    from passwmr import reference
+
+    spec, arms = workloads.sweep_arms("robustness-noise.toml", SIZES[size]["noise"])
+    n = sum(len(a[0]["x0"]) for a in arms)
+    steps = math.floor(spec.t_end / spec.dt + 0.5)
+    noisy = sum(int(np.count_nonzero(np.any([inputs[c] > 0 for c in numba_kernel.NOISE], axis=0)))
+                for inputs, _ in arms)  # fmt: skip
+    print(f"workload noise: the robustness-noise sweep's robots 0..{n - 1} (sweeps/robustness-noise.toml; "
+          f"{noisy} with some noise), both supervisors, dt = {spec.dt:g}, {spec.t_end:g} s ({steps} steps); "
+          f"{repeats} runs each, medians")  # fmt: skip
+    # The streams: the numba kernel's U(i) against the reference's, on the counters of this workload.
+    keys = reference.splitmix64(np.concatenate([a[0]["noise_seed"] for a in arms]).astype(np.uint64))
+    counters = (keys[:, None] + np.arange(0, 10 * 50, dtype=np.uint64)[None, :]).ravel()
+    streams_same = bool(np.array_equal(numba_kernel.uniforms(counters), reference.uniform(counters)))
+    print(f"    noise streams: numba's U(i) {'=' if streams_same else '!='} passwmr.reference.uniform(i) bit "
+          f"for bit on {counters.size} counters (measurements 0..49 of every robot)")  # fmt: skip
+    ns, out, extra = three_ways(lambda t: workloads.run_arms(arms, threads=t),
+                                lambda: workloads.run_arms_numba(arms), n * steps, repeats)  # fmt: skip
+    detail = workloads.compare(out["passwmr_2t_ns"], out["numba_ns"])
+    print("    " + workloads.describe(detail))
+    quiet = [({**inputs, **{c: np.zeros_like(inputs[c]) for c in numba_kernel.NOISE}}, settings)
+             for inputs, settings in arms]  # fmt: skip
+    quiet_t, quiet_times, _ = timed_median(lambda: workloads.run_arms(quiet, threads=2), repeats)
+    quiet_ns = print_row("the same robots noiseless, passwmr threads=2", quiet_t, quiet_times, n * steps)
+    summary = {"robots": n, "steps": steps, **ns, "noiseless_twin_2t_ns": quiet_ns,
+               "over_noiseless_twin": ns["passwmr_2t_ns"] / quiet_ns}  # fmt: skip
+    if gentle_ns is not None:
+        summary["over_gentle"] = ns["passwmr_2t_ns"] / gentle_ns
+    ok = detail["ok"] and streams_same
+    summary["agreement"] = "OK" if ok else "FAILED"
+    results.setdefault("workloads", {})["noise"] = {**summary, **extra, "streams_bit_identical": streams_same,
+                                                    "agreement": detail}  # fmt: skip
+    print_summary("noise", summary)
+    return ok
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -416,6 +604,11 @@ def main(argv=None) -> int:
         default=2048,
         help="numpy runs the first this many robots (its cost per robot-step is flat above ~1000)",
     )
+    parser.add_argument("--workload", action="append", choices=("gentle", "main", "team", "noise"),
+                        help="run this workload only (repeatable); default: all four")  # fmt: skip
+    parser.add_argument("--size", choices=tuple(SIZES), default="full",
+                        help="sizes of main/team/noise (tiny: one run each, for the tests)")  # fmt: skip
+    parser.add_argument("--repeats", type=int, default=3, help="runs per measurement (medians reported)")
     parser.add_argument("--rss-child", nargs=2, metavar=("N", "T_END"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.rss_child:
@@ -436,7 +629,28 @@ def main(argv=None) -> int:
     print(f"versions: passwmr {info['passwmr']}, numba {numba.__version__}, numpy {info['numpy']}, "
           f"Python {info['python']}; load average {results['load_average_start']}")  # fmt: skip
     n_numpy = min(args.numpy_robots, args.robots)
-    ok = quick(results) if args.quick else full(results, args.robots, args.t_end, n_numpy)
+    if args.quick:
+        ok = quick(results)
+    else:
+        chosen = args.workload or ["gentle", "main", "team", "noise"]
+        repeats = 1 if args.size == "tiny" else args.repeats
+        ok = True
+        if "gentle" in chosen:
+            ok &= full(results, args.robots, args.t_end, n_numpy)
+        gentle_ns = results.get("workloads", {}).get("gentle", {}).get("passwmr_2t_ns")
+        if gentle_ns is None and ("main" in chosen or "noise" in chosen):
+            gentle_ns = gentle_reference(args.size, repeats)
+            print(f"gentle robots for the ratios ({SIZES[args.size]['gentle'][0]} robots, "
+                  f"{SIZES[args.size]['gentle'][1]:g} s, passwmr threads=2): {gentle_ns:.2f} ns/robot-step")
+        if chosen != ["gentle"]:
+            print(f"numba JIT compile {warm_workloads():.1f} s, excluded (warm-up runs first)")
+        if "main" in chosen:
+            ok &= workload_main(results, args.size, repeats, gentle_ns)
+        if "team" in chosen:
+            ok &= workload_team(results, args.size, repeats)
+        if "noise" in chosen:
+            ok &= workload_noise(results, args.size, repeats, gentle_ns)
+        print(f"all agreements: {'OK' if ok else 'FAILED'}")
     results["load_average_end"] = load_average()
     if not args.quick:
         print(f"load average at the end: {results['load_average_end']}")
