@@ -432,8 +432,8 @@ def passwmr_pool_size() -> int:
 # Sizes of each workload: robots (teams: robots per graph and team size), horizon (None: the spec's), and
 # the gentle robots timed for the main job's ratio when the gentle workload itself does not run.
 SIZES = {
-    "full": {"main": 8192, "noise": 2048, "team": 1024, "team_t_end": 10.0, "gentle": (16384, 10.0)},
-    "small": {"main": 2048, "noise": 512, "team": 256, "team_t_end": 10.0, "gentle": (4096, 10.0)},
+    "full": {"main": 8192, "noise": 2048, "team": 1024, "team_t_end": 20.0, "gentle": (16384, 10.0)},
+    "small": {"main": 2048, "noise": 512, "team": 256, "team_t_end": 20.0, "gentle": (4096, 10.0)},
     "tiny": {"main": 128, "noise": 128, "team": 64, "team_t_end": 10.0, "gentle": (256, 1.0)},
 }
 
