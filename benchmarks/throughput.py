@@ -438,6 +438,9 @@ SIZES = {
 }
 
 
+EARLY = 5.0  # s: the main job's split is also timed over this first part of the horizon
+
+
 def timed_median(fn, repeats: int):
     """(median wall time over `repeats` calls, every time, the last result)."""
     _, times, out = timed(fn, repeats)
@@ -445,7 +448,9 @@ def timed_median(fn, repeats: int):
 
 
 def print_summary(name: str, values: dict) -> None:
-    """The machine-readable line of a workload: `summary: workload=NAME key=value ...`."""
+    """The machine-readable line of a workload: `summary: workload=NAME key=value ...` (load: the
+    1-minute load average at its end)."""
+    values = {**values, "load": os.getloadavg()[0]}
     parts = [f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in values.items()]
     print(f"summary: workload={name} " + " ".join(parts))
 
@@ -495,27 +500,33 @@ def workload_main(results: dict, size: str, repeats: int, gentle_ns: float | Non
     detail = workloads.compare(out["passwmr_2t_ns"], out["numba_ns"])
     print("    " + workloads.describe(detail))
 
-    # The issue's split: robots whose whole state has decayed below 1e-154 (subnormal squares) and the rest.
+    # The issue's split: robots with a state component decayed below 1e-154 (subnormal squares) by the
+    # end, and the rest; each over the spec's horizon and over its first EARLY s, when no robot is there
+    # yet, so that what differs between the horizons is the late steps.
     decayed = workloads.decayed(out["passwmr_2t_ns"], arms)
     split = {"decayed_fraction": float(decayed.mean())}
+    early_steps = math.floor(EARLY / spec.dt + 0.5)
     for name, keep in (("decayed", decayed), ("rest", ~decayed)):
         part = workloads.subset_arms(arms, keep)
         if not part:
             continue
+        early = [(inputs, {**settings, "t_end": EARLY}) for inputs, settings in part]
         m = int(keep.sum())
-        core_t, core_times, _ = timed_median(lambda p=part: workloads.run_arms(p, threads=2), repeats)
-        numba_t, numba_times, _ = timed_median(lambda p=part: workloads.run_arms_numba(p), repeats)
-        label, work = f"{name} ({m} robots):", m * steps
-        split[f"{name}_passwmr_2t_ns"] = print_row(f"{label} passwmr threads=2", core_t, core_times, work)
-        split[f"{name}_numba_ns"] = print_row(f"{label} numba", numba_t, numba_times, work)
-    print(f"    {split['decayed_fraction']:.1%} of the robots end with every state component below "
+        for tag, runs, work in (("", part, m * steps), (f"first {EARLY:g} s ", early, m * early_steps)):
+            core_t, core_times, _ = timed_median(lambda p=runs: workloads.run_arms(p, threads=2), repeats)
+            numba_t, numba_times, _ = timed_median(lambda p=runs: workloads.run_arms_numba(p), repeats)
+            label, key = f"{name} ({m} robots) {tag}", f"{name}_{'early_' if tag else ''}"
+            split[f"{key}passwmr_2t_ns"] = print_row(f"{label}passwmr threads=2", core_t, core_times, work)
+            split[f"{key}numba_ns"] = print_row(f"{label}numba", numba_t, numba_times, work)
+    print(f"    {split['decayed_fraction']:.1%} of the robots end with a state component below "
           f"{workloads.SUBNORMAL_SQUARE:g} (x - x_d, y - y_d, theta - theta_sigma, v, w)")  # fmt: skip
 
     summary = {"robots": n, "steps": steps, **ns}
     if gentle_ns is not None:
         summary["gentle_passwmr_2t_ns"] = gentle_ns
         summary["over_gentle"] = ns["passwmr_2t_ns"] / gentle_ns
-    summary.update(decayed_fraction=split["decayed_fraction"], agreement="OK" if detail["ok"] else "FAILED")
+    summary.update(split)
+    summary["agreement"] = "OK" if detail["ok"] else "FAILED"
     results.setdefault("workloads", {})["main"] = {**summary, **extra, "split": split, "agreement": detail}
     print_summary("main", summary)
     return detail["ok"]

@@ -175,13 +175,15 @@ def describe(detail: dict, what: str = "robot") -> str:
 
 
 def decayed(out: dict, arms) -> np.ndarray:
-    """Robots whose whole final state (x - x_d, y - y_d, theta - theta_sigma, v, w) is below
-    SUBNORMAL_SQUARE in size: their squares and products are subnormal (the issue's split)."""
+    """Robots with a component of the final state (x - x_d, y - y_d, theta - theta_sigma, v, w) below
+    SUBNORMAL_SQUARE in size (zero included: it got there through the subnormals): its squares and
+    products are subnormal (the issue's split). Settled robots stop on M_1 with their y error left,
+    so a whole-state criterion would find none."""
     inputs = {k: np.concatenate([np.broadcast_to(a[0].get(k, passwmr.DEFAULTS.get(k)), a[0]["x0"].shape)
                                  for a in arms]) for k in ("x_d", "y_d", "theta1", "theta2")}  # fmt: skip
     theta_s = np.where(out["sigma"] == 1, inputs["theta1"], inputs["theta2"])
     parts = [out["x"] - inputs["x_d"], out["y"] - inputs["y_d"], out["theta"] - theta_s, out["v"], out["w"]]
-    return np.max(np.abs(np.stack(parts)), axis=0) < SUBNORMAL_SQUARE
+    return np.min(np.abs(np.stack(parts)), axis=0) < SUBNORMAL_SQUARE
 
 
 def subset_arms(arms, keep: np.ndarray):
