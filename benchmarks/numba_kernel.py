@@ -75,6 +75,15 @@ def uniforms(i):
 
 
 @njit(fastmath=False, cache=False)
+def errors(keys, j, sd):
+    """n_j of every robot (rows: robots; sd: (robots, 5)), to check the draws against the reference's."""
+    out = np.empty((keys.shape[0], 5))
+    for r in range(keys.shape[0]):
+        measurement_error(keys[r], j, sd[r], out[r])
+    return out
+
+
+@njit(fastmath=False, cache=False)
 def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
     """The bound (15): alpha*(sin(psi_o - asin s) - sin(asin s)), NaN if s = delta_m/(alpha*delta_o) > 1."""
     alpha = math.sqrt(2.0 / k_v)

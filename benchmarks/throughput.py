@@ -579,6 +579,15 @@ def workload_noise(results: dict, size: str, repeats: int, gentle_ns: float | No
     streams_same = bool(np.array_equal(numba_kernel.uniforms(counters), reference.uniform(counters)))
     print(f"    noise streams: numba's U(i) {'=' if streams_same else '!='} passwmr.reference.uniform(i) bit "
           f"for bit on {counters.size} counters (measurements 0..49 of every robot)")  # fmt: skip
+    # The draws n_j themselves (Box-Muller: libm's log and cos here, numpy's in the reference).
+    p = {c: np.concatenate([inputs[c] for inputs, _ in arms]) for c in numba_kernel.NOISE}
+    sd = np.ascontiguousarray(np.stack([p[c] for c in numba_kernel.NOISE], axis=1))
+    draws = [np.abs(numba_kernel.errors(keys, j, sd) - np.stack(reference.measurement_error(keys, j, p), 1))
+             for j in range(50)]  # fmt: skip
+    draws_same = sum(int(np.count_nonzero(d == 0)) for d in draws)
+    draw_dev = max(float(d.max()) for d in draws)
+    print(f"    noise draws n_j (j = 0..49): {draws_same} of {50 * sd.size} components equal to the "
+          f"reference's bit for bit; the largest difference {draw_dev:.1e}")  # fmt: skip
     ns, out, extra = three_ways(lambda t: workloads.run_arms(arms, threads=t),
                                 lambda: workloads.run_arms_numba(arms), n * steps, repeats)  # fmt: skip
     detail = workloads.compare(out["passwmr_2t_ns"], out["numba_ns"])
@@ -594,6 +603,8 @@ def workload_noise(results: dict, size: str, repeats: int, gentle_ns: float | No
     ok = detail["ok"] and streams_same
     summary["agreement"] = "OK" if ok else "FAILED"
     results.setdefault("workloads", {})["noise"] = {**summary, **extra, "streams_bit_identical": streams_same,
+                                                    "draws_equal": draws_same, "draws": 50 * sd.size,
+                                                    "draws_max_deviation": draw_dev,
                                                     "agreement": detail}  # fmt: skip
     print_summary("noise", summary)
     return ok
