@@ -629,7 +629,7 @@ def main(argv=None) -> int:
     parser.add_argument("--workload", action="append", choices=("gentle", "main", "team", "noise"),
                         help="run this workload only (repeatable); default: all four")  # fmt: skip
     parser.add_argument("--size", choices=tuple(SIZES), default="full",
-                        help="sizes of main/team/noise (tiny: one run each, for the tests)")  # fmt: skip
+                        help="main, team, noise sizes (tiny: one run each; gentle as --quick)")  # fmt: skip
     parser.add_argument("--repeats", type=int, default=3, help="runs per measurement (medians reported)")
     parser.add_argument("--rss-child", nargs=2, metavar=("N", "T_END"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -657,7 +657,9 @@ def main(argv=None) -> int:
         chosen = args.workload or ["gentle", "main", "team", "noise"]
         repeats = 1 if args.size == "tiny" else args.repeats
         ok = True
-        if "gentle" in chosen:
+        if "gentle" in chosen and args.size == "tiny":
+            ok &= quick(results)  # the gentle workload's agreement at its quick size
+        elif "gentle" in chosen:
             ok &= full(results, args.robots, args.t_end, n_numpy)
         gentle_ns = results.get("workloads", {}).get("gentle", {}).get("passwmr_2t_ns")
         if gentle_ns is None and ("main" in chosen or "noise" in chosen):
