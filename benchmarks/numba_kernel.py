@@ -97,6 +97,17 @@ def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
 
 
 @njit(fastmath=False, cache=False)
+def switch_now(rule, kappa_v, kappa_max, dist_old, delta_m, phi, level, sigma, k, k_last, n_d):
+    """The supervisor at step k: "theorem" (rule 0) on c1, c2, c3 and the dwell; "dwell" (1) on c3 and
+    the dwell (docs/semantics.md; docs/team.md with the team's quantities)."""
+    c3 = phi > level or sigma != 1
+    dwell = k - k_last >= n_d
+    if rule == 0:
+        return kappa_v <= kappa_max and dist_old <= delta_m and c3 and dwell
+    return c3 and dwell
+
+
+@njit(fastmath=False, cache=False)
 def closed_loop(x, y, theta, v, w, theta_s, m, inertia, d, b, k_v, b_w, k_w, x_d, y_d):
     """The plant (1)-(2) under the control (6) with decoupling: the time derivative of the state, and u."""
     cos_t = math.cos(theta)
@@ -218,13 +229,7 @@ def _make_run(noisy: bool):
                     sphi = kvi / 2 * (sx**2 + sy**2)
                 kappa_v = mi * sv**2 / 2
                 dist_old = abs(sx * nc1 + sy * ns1) if sigma == 1 else abs(sx * nc2 + sy * ns2)
-                c3 = sphi > level or sigma != 1
-                dwell = k - k_last >= n_d
-                if rule == 0:
-                    go = kappa_v <= kappa_max and dist_old <= dm and c3 and dwell
-                else:
-                    go = c3 and dwell
-                if go:
+                if switch_now(rule, kappa_v, kappa_max, dist_old, dm, sphi, level, sigma, k, k_last, n_d):
                     sigma = 3 - sigma  # in effect from step k + 1
                     k_last = k
                     switches += 1

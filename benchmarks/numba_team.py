@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
-from numba_kernel import cm_bound
+from numba_kernel import cm_bound, switch_now
 
 GRAPHS = {"chain": 0, "complete": 1}
 RULES = {"theorem": 0, "dwell": 1}
@@ -170,13 +170,7 @@ def run(start, count, robot_in, team_in, graph, rule, dt, n_steps):
                 dist_old = dist_to(s[0], s[1], n, nc1, ns1)
             else:
                 dist_old = dist_to(s[0], s[1], n, nc2, ns2)
-            c3 = phi > level or sigma != 1
-            dwell = k - k_last >= n_d
-            if rule == 0:
-                go = kappa <= kappa_max and dist_old <= delta_m and c3 and dwell
-            else:
-                go = c3 and dwell
-            if go:
+            if switch_now(rule, kappa, kappa_max, dist_old, delta_m, phi, level, sigma, k, k_last, n_d):
                 sigma = 3 - sigma  # in effect from step k + 1
                 k_last = k
                 switches += 1
