@@ -618,8 +618,8 @@ def main(argv=None) -> int:
         "--quick", action="store_true", help="few robots, short run: agreement only, no timing"
     )
     parser.add_argument("--json", metavar="PATH", help="write the results to PATH")
-    parser.add_argument("--robots", type=int, default=16384, help="robots of the main problem")
-    parser.add_argument("--t-end", type=float, default=10.0, help="horizon of the main problem [s]")
+    parser.add_argument("--robots", type=int, default=16384, help="robots of the gentle problem")
+    parser.add_argument("--t-end", type=float, default=10.0, help="horizon of the gentle problem [s]")
     parser.add_argument(
         "--numpy-robots",
         type=int,
