@@ -10,6 +10,8 @@ from robots import max_deviation, random_robots
 import passwmr
 from passwmr import reference
 
+pytestmark = pytest.mark.crosscheck
+
 TOLERANCE = 1e-9
 STATE = ["x", "y", "theta", "v", "w"]
 

@@ -71,6 +71,7 @@ def test_fig5_ten_switches_then_none(impl):
     assert math.sqrt(r["k_v"] / r["m"]) >= 10 * math.sqrt(r["k_w"] / r["inertia"])
 
 
+@pytest.mark.crosscheck
 @pytest.mark.parametrize("name", ["fig4", "fig5"])
 def test_core_and_reference_agree_switch_by_switch(name):
     core, ref = run(name, "core"), run(name, "reference")

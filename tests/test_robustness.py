@@ -97,6 +97,7 @@ RUNS = {"dwell": dict(supervisor="dwell", t_end=8.0, min_switches=300),
         "theorem": dict(supervisor="theorem", t_end=12.0, min_switches=20)}  # fmt: skip
 
 
+@pytest.mark.crosscheck
 @pytest.mark.parametrize("supervisor", ["dwell", "theorem"])
 def test_model_mismatch(supervisor):
     robots = random_robots(60, seed=21)
@@ -104,6 +105,7 @@ def test_model_mismatch(supervisor):
     assert_core_matches_reference(robots, decouple=True, **RUNS[supervisor])
 
 
+@pytest.mark.crosscheck
 @pytest.mark.parametrize("supervisor", ["dwell", "theorem"])
 def test_torque_limit(supervisor):
     robots = random_robots(60, seed=22)
@@ -118,6 +120,7 @@ def test_torque_limit(supervisor):
     assert (limited["effort"] < free["effort"]).mean() > 0.8
 
 
+@pytest.mark.crosscheck
 @pytest.mark.parametrize("supervisor", ["dwell", "theorem"])
 def test_sensor_noise(supervisor):
     robots = random_robots(60, seed=23)
@@ -125,6 +128,7 @@ def test_sensor_noise(supervisor):
     assert_core_matches_reference(robots, decouple=supervisor == "theorem", **RUNS[supervisor])
 
 
+@pytest.mark.crosscheck
 @pytest.mark.parametrize("supervisor", ["dwell", "theorem"])
 @pytest.mark.parametrize("period", [5, 20])
 def test_sampled_data_control(period, supervisor):
@@ -133,6 +137,7 @@ def test_sampled_data_control(period, supervisor):
     assert_core_matches_reference(robots, decouple=period == 5, **RUNS[supervisor])
 
 
+@pytest.mark.crosscheck
 @pytest.mark.parametrize("decouple", [True, False])
 def test_polar_baseline(decouple):
     robots = polar_robots(60, seed=25)
@@ -140,6 +145,7 @@ def test_polar_baseline(decouple):
     assert_core_matches_reference(robots, controller="polar", decouple=decouple, t_end=8.0)
 
 
+@pytest.mark.crosscheck
 @pytest.mark.parametrize("controller", ["switching", "polar"])
 def test_every_option_together(controller):
     rng = np.random.default_rng(6)

@@ -31,6 +31,7 @@ def max_deviation(a, b, columns):
     return float(np.nanmax(np.abs(x - y)))
 
 
+@pytest.mark.crosscheck
 @pytest.mark.parametrize("supervisor", ["theorem", "dwell"])
 def test_core_matches_reference_in_a_sphere_world(supervisor):
     robots = free_starts(60, seed=3)
@@ -49,6 +50,7 @@ def test_core_matches_reference_in_a_sphere_world(supervisor):
     np.testing.assert_allclose(core.summary["ratio_min"], ref.summary["ratio_min"], rtol=1e-6)
 
 
+@pytest.mark.crosscheck
 def test_a_robot_driven_into_an_obstacle_is_reported_collided():
     # The polar baseline knows nothing of obstacles: from behind one, facing the goal with the
     # target heading along the line (alpha = vartheta = 0), it drives straight into it.

@@ -116,6 +116,7 @@ def test_fig6_figures_are_written(fig6_result, tmp_path):
 # --- the core against the reference -------------------------------------------------------------
 
 
+@pytest.mark.crosscheck
 @pytest.mark.parametrize(
     ("graph", "supervisor", "decouple"),
     [("chain", "theorem", True), ("complete", "theorem", True), ("chain", "dwell", False),
@@ -144,6 +145,7 @@ def test_core_matches_reference(graph, supervisor, decouple):
     assert max_deviation(core.switches, ref.switches, logged) <= TOLERANCE
 
 
+@pytest.mark.crosscheck
 def test_trajectories_and_divergence_agree():
     teams = random_teams(6, seed=5)
     # One more team whose stiff spring RK4 cannot follow at this dt: it diverges, alone.

@@ -73,26 +73,60 @@ fn a_raised_cancel_flag_interrupts_the_batch() {
 }
 
 #[test]
-fn theorem_supervisor_keeps_the_claims_of_theorem_1() {
-    // Random robots with well-separated submanifolds: every switch has its premise, phi_v
-    // falls from switch to switch outside L, and at most one switch happens inside.
+fn theorem_supervisor_keeps_the_claims_of_theorem_1_as_its_log_shows() {
+    // Random robots with well-separated submanifolds, through the batch runner. Every claim is
+    // recomputed from the switch log (theorem1.rs goes further, with the trajectory): each
+    // switch's premise from the logged kappa_v against 2 b^2 c_m^2 delta_o^2 / m and from the
+    // distance to M_old recomputed from the logged x, y; phi_v strictly falling from switch to
+    // switch outside L; at most one switch inside L. The reported flags must be the log's.
     let settings = common::settings(SupervisorKind::Theorem, 2e-3, 60.0);
     let robots = random_robots(48, &settings);
     let runs = run_batch(&robots, &settings, None, &AtomicBool::new(false)).unwrap();
-    for (i, run) in runs.iter().enumerate() {
+    let mut outside = 0;
+    for (i, (run, r)) in runs.iter().zip(&robots).enumerate() {
         let o = &run.outcome;
-        assert!(o.premise_all, "robot {i}");
-        assert!(o.phi_decreasing, "robot {i}: {:?}", run.switches);
-        assert!(o.n_switch_inside <= 1, "robot {i}");
+        let kappa_max = 2.0 * r.gains.b.powi(2) * r.c_m.powi(2) * r.delta_o.powi(2) / r.plant.m;
+        let level = r.delta_o * r.delta_o;
+        let (mut sigma, mut last, mut decreasing, mut inside) = (r.sigma0, f64::INFINITY, true, 0);
+        for s in &run.switches {
+            let theta_old = r.theta_sigma(sigma);
+            let (ex, ey) = (s.x - r.potential.x_d, s.y - r.potential.y_d);
+            let dist_old = (ex * theta_old.cos() + ey * theta_old.sin()).abs();
+            let phi = r.potential.k_v / 2.0 * (ex * ex + ey * ey);
+            assert!((s.phi - phi).abs() <= 1e-12 * phi, "robot {i}: {s:?}");
+            assert!(
+                s.kappa_v <= kappa_max && dist_old <= r.delta_m,
+                "robot {i}: {s:?}"
+            );
+            if phi > level {
+                decreasing &= phi < last;
+                last = phi;
+                outside += 1;
+            } else {
+                inside += 1;
+            }
+            sigma = s.sigma;
+        }
         assert!(
-            o.ratio_min.is_nan() || o.ratio_min >= o.c_m,
-            "robot {i}: (13) {o:?}"
+            decreasing && o.phi_decreasing,
+            "robot {i}: {:?}",
+            run.switches
+        );
+        assert!(inside <= 1 && o.n_switch_inside == inside, "robot {i}");
+        assert_eq!(o.n_switch, run.switches.len() as u64, "robot {i}");
+        assert!(
+            (o.kappa_max / kappa_max - 1.0).abs() < 1e-14,
+            "robot {i}: {o:?}"
         );
         for pair in run.switches.windows(2) {
             assert_ne!(pair[0].sigma, pair[1].sigma);
-            assert!(pair[1].k - pair[0].k >= (robots[i].tau_d / settings.dt).round() as u64);
+            assert!(pair[1].k - pair[0].k >= (r.tau_d / settings.dt).round() as u64);
         }
     }
+    assert!(
+        outside > 100,
+        "{outside} switches outside L: the check needs them"
+    );
 }
 
 #[test]
