@@ -1,15 +1,31 @@
-"""Facts the reference integrator must reproduce: RK4 order, (9), (10), dwell timing, the bound (15)."""
+"""Facts each implementation must reproduce on its run path (passwmr.simulate, the Rust core, and
+reference.simulate, each alone): RK4 order, (9), (10), dwell timing, t_enter, the bound (15)."""
 
 import math
 
 import numpy as np
 import pytest
 
+import passwmr
 from passwmr import _result, reference
 
+SIMULATORS = {"core": passwmr.simulate, "reference": reference.simulate}
+BOUNDS = {"core": passwmr.cm_bound, "reference": reference.cm_bound}
 
-def run(robots, **kw):
-    return reference.simulate(robots, **kw)
+
+@pytest.fixture(params=list(SIMULATORS))
+def impl(request):
+    return request.param
+
+
+@pytest.fixture
+def run(impl):
+    return SIMULATORS[impl]
+
+
+@pytest.fixture
+def cm_bound(impl):
+    return BOUNDS[impl]
 
 
 # A robot well inside a wide level set with sigma = 1: c3 is false, so no switch ever happens.
@@ -22,7 +38,7 @@ def final_state(res):
 
 
 @pytest.mark.parametrize("decouple", [True, False])
-def test_rk4_global_error_is_fourth_order(decouple):
+def test_rk4_global_error_is_fourth_order(decouple, run):
     finals = []
     for dt in (0.04, 0.02, 0.01):
         res = run({k: [v] for k, v in SMOOTH.items()}, dt=dt, t_end=4.0, supervisor="dwell",
@@ -33,7 +49,7 @@ def test_rk4_global_error_is_fourth_order(decouple):
     assert 14.0 < ratio < 18.0, ratio
 
 
-def test_w_dynamics_with_decoupling_is_the_damped_oscillator_9():
+def test_w_dynamics_with_decoupling_is_the_damped_oscillator_9(run):
     inertia, b_w, k_w, theta1, theta0, w0 = 2.0, 0.6, 3.0, 0.4, -1.0, 0.5
     robots = dict(x0=[0.5], y0=[0.5], theta0=[theta0], v0=[0.3], w0=[w0], d=[0.5], inertia=[inertia],
                   b_w=[b_w], k_w=[k_w], theta1=[theta1], delta_o=[10.0])  # fmt: skip
@@ -55,7 +71,7 @@ def test_w_dynamics_with_decoupling_is_the_damped_oscillator_9():
     assert errs[False] > 1e-4, errs  # without decoupling (9) does not hold: the test can tell
 
 
-def test_v_energy_decreases_by_the_damping_integral_10():
+def test_v_energy_decreases_by_the_damping_integral_10(run):
     m, b = 1.5, 0.8
     robots = dict(x0=[2.0], y0=[-1.5], theta0=[0.3], v0=[0.5], w0=[-0.4], d=[0.4], m=[m], b=[b],
                   tau_d=[1.0], delta_o=[0.05])  # fmt: skip
@@ -75,7 +91,7 @@ def test_v_energy_decreases_by_the_damping_integral_10():
     assert defect[False] > 1e-6, defect
 
 
-def test_dwell_switches_at_the_multiples_of_n_d_while_outside():
+def test_dwell_switches_at_the_multiples_of_n_d_while_outside(run):
     robots = dict(x0=[3.0, -2.5, 1.0], y0=[-2.0, 2.0, 3.0], theta0=[0.5, 2.0, -1.0],
                   tau_d=[0.3004, 0.1996, 0.5], delta_o=0.05, sigma0=[2.0, 1.0, 1.0])  # fmt: skip
     n_d, count = [300, 200, 500], [20, 30, 12]  # n_d = floor(tau_d/dt + 0.5)
@@ -99,7 +115,7 @@ def test_dwell_switches_at_the_multiples_of_n_d_while_outside():
     assert none["k"].dtype == np.int64 and none["premise"].dtype == bool
 
 
-def test_inside_with_sigma_2_switches_once_to_sigma_1():
+def test_inside_with_sigma_2_switches_once_to_sigma_1(run):
     robots = dict(x0=[0.05], y0=[0.03], theta0=[1.2], sigma0=[2.0], tau_d=[0.25])  # 3) b)
     res = run(robots, dt=1e-3, t_end=3.0, supervisor="dwell")
     s = res.summary.loc[0]
@@ -108,7 +124,7 @@ def test_inside_with_sigma_2_switches_once_to_sigma_1():
     assert s["phi_decreasing"] and np.isnan(s["ratio_min"]) and s["t_enter"] == 0.0
 
 
-def test_t_enter_starts_the_final_run_inside_the_level_set():
+def test_t_enter_starts_the_final_run_inside_the_level_set(run):
     rng = np.random.default_rng(3)
     robots = dict(x0=rng.uniform(-1, 1, 12), y0=rng.uniform(-1, 1, 12), theta0=rng.uniform(-3, 3, 12),
                   v0=rng.uniform(-1, 1, 12), tau_d=0.4, delta_o=0.3)  # fmt: skip
@@ -127,7 +143,7 @@ def test_t_enter_starts_the_final_run_inside_the_level_set():
     assert res.summary["t_enter"].isna().any()
 
 
-def test_theorem_switches_satisfy_its_conditions():
+def test_theorem_switches_satisfy_its_conditions(run):
     rng = np.random.default_rng(7)
     robots = dict(x0=rng.uniform(-2, 2, 8), y0=rng.uniform(-2, 2, 8), theta0=rng.uniform(-3, 3, 8))
     res = run(robots, dt=2e-3, t_end=20.0)
@@ -139,7 +155,7 @@ def test_theorem_switches_satisfy_its_conditions():
     assert set(s.columns) >= set(_result.SUMMARY_OUTPUTS) and (s["status"] == "ok").all()
 
 
-def test_robot_that_never_leaves_the_level_set():
+def test_robot_that_never_leaves_the_level_set(run):
     res = run(dict(x0=[0.05], y0=[0.02], theta0=[0.0]), dt=1e-3, t_end=0.9996, record_every=1)
     s = res.summary.loc[0]
     assert s["t_enter"] == 0.0 and s["n_switch"] == 0 and np.isnan(s["t_last_switch"])
@@ -147,33 +163,50 @@ def test_robot_that_never_leaves_the_level_set():
     assert res.trajectory["k"].tolist() == list(range(1001))  # n_steps = floor(t_end/dt + 0.5)
 
 
-def test_cm_bound_right_angle():
+def test_cm_bound_right_angle(run, cm_bound):
     alpha = math.sqrt(2.0)
     dpsi = math.asin(0.01 / (alpha * 0.1))
     expected = alpha * (math.sin(math.pi / 2 - dpsi) - math.sin(dpsi))
-    assert reference.cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.01) == pytest.approx(expected, rel=1e-14)
+    assert cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.01) == pytest.approx(expected, rel=1e-14)
     alpha4 = math.sqrt(0.5)
     dpsi4 = math.asin(0.01 / (alpha4 * 0.1))
     expected4 = alpha4 * (math.cos(dpsi4) - math.sin(dpsi4))
-    assert reference.cm_bound(4.0, 0.0, math.pi / 2, 0.1, 0.01) == pytest.approx(expected4, rel=1e-14)
+    assert cm_bound(4.0, 0.0, math.pi / 2, 0.1, 0.01) == pytest.approx(expected4, rel=1e-14)
     s = run(dict(x0=[1.0, 1.0], y0=[0.0, 0.0], theta0=[0.0, 0.0], c_m=[math.nan, 0.5]), t_end=0.01).summary
     assert s["c_m"].tolist() == pytest.approx([expected, 0.5], rel=1e-14)
     assert s["kappa_max"].tolist() == pytest.approx([2 * expected**2 * 0.01, 2 * 0.25 * 0.01], rel=1e-14)
 
 
-def test_cm_bound_folds_psi_o_and_broadcasts():
-    quarter = reference.cm_bound(1.0, 0.0, math.pi / 4, 0.1, 0.01)
-    folded = reference.cm_bound(1.0, [0.0, 0.0, 0.0, 1.0], [3 * math.pi / 4, -math.pi / 4,
+def test_cm_bound_folds_psi_o_and_broadcasts(cm_bound):
+    quarter = cm_bound(1.0, 0.0, math.pi / 4, 0.1, 0.01)
+    folded = cm_bound(1.0, [0.0, 0.0, 0.0, 1.0], [3 * math.pi / 4, -math.pi / 4,
                                 5 * math.pi / 4, 1.0 + math.pi / 4], 0.1, 0.01)  # fmt: skip
     assert folded.shape == (4,) and folded == pytest.approx([quarter] * 4, rel=1e-12)
-    assert quarter < reference.cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.01)
-    assert np.isnan(reference.cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.2))  # delta_m > alpha*delta_o
-    assert reference.cm_bound(1.0, 0.0, 0.0, 0.1, 0.01) < 0  # M_1 = M_2: no bound
+    assert quarter < cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.01)
+    assert np.isnan(cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.2))  # delta_m > alpha*delta_o
+    assert cm_bound(1.0, 0.0, 0.0, 0.1, 0.01) < 0  # M_1 = M_2: no bound
 
 
-def test_dwell_without_a_bound_runs_with_nan_c_m():
+def test_dwell_without_a_bound_runs_with_nan_c_m(run):
     robots = dict(x0=[1.0], y0=[0.5], theta0=[0.0], delta_m=[0.5], tau_d=[0.5])  # s > 1: bound NaN
     res = run(robots, dt=1e-3, t_end=3.0, supervisor="dwell")
     s = res.summary.loc[0]
     assert np.isnan(s["c_m"]) and np.isnan(s["kappa_max"])
     assert s["n_switch"] > 0 and not res.switches["premise"].any() and not s["premise_all"]
+
+
+def test_proposition_1_fixed_sigma_converges_to_its_submanifold(run):
+    rng = np.random.default_rng(8)
+    n = 8
+    theta2 = rng.uniform(0.2, 3.0, n)
+    sigma0 = np.r_[np.ones(n // 2), 2 * np.ones(n // 2)]
+    robots = dict(x0=rng.uniform(-3, 3, n), y0=rng.uniform(-3, 3, n), theta0=rng.uniform(-3, 3, n),
+                  v0=rng.uniform(-1, 1, n), d=rng.uniform(0, 0.5, n), theta2=theta2, sigma0=sigma0,
+                  tau_d=1e3)  # fmt: skip  # a dwell longer than the run: sigma never changes
+    s = run(robots, dt=1e-2, t_end=80.0, supervisor="dwell").summary
+    theta_sigma = np.where(sigma0 == 1, 0.0, theta2)  # theta1 = 0 by default
+    dist = np.abs(s["x"] * np.cos(theta_sigma) + s["y"] * np.sin(theta_sigma))
+    assert (s["n_switch"] == 0).all()
+    assert np.abs(s["theta"] - theta_sigma).max() < 1e-6
+    assert np.abs(s[["v", "w"]].to_numpy()).max() < 1e-6 and dist.max() < 1e-4
+    assert np.hypot(s["x"], s["y"]).min() > 1e-3  # on M_sigma, not necessarily at the goal
