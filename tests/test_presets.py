@@ -17,10 +17,50 @@ from passwmr.cli import main
 
 IMPLEMENTATIONS = ("core", "reference")
 
+# Regression snapshots that discriminate (the switch counts and instants alone do not: the presets
+# were tuned to those counts and the dwell fixes the instants, so a sign error in (6), a dropped
+# Coriolis term or a wrong RK4 weight leaves them as they are). Provenance: computed on 2026-12-15
+# (commit 72d01a7) by the Rust core and by the numpy reference, two independent implementations of
+# docs/semantics.md, which agreed to 2e-15 relative; the paper's story checked on them (phi_v above
+# delta_o^2 = 100 at the 35th switch, below at the 36th; t_enter between them). Asserted to 1e-6
+# relative for each implementation alone.
+SNAPSHOTS = {
+    "fig4": {"phi": {35: 106.27792751334552, 36: 92.98200505072313}, "t_enter": 17.562,
+             "phi_end": 81.34946701845692},
+    "fig5": {"phi": {9: 128.0407533836154, 10: 74.26712361102422}, "t_enter": 9.134,
+             "phi_end": 43.07694156607712},
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("impl", IMPLEMENTATIONS)
+@pytest.mark.parametrize("name", ["fig4", "fig5"])
+def test_the_logged_phi_and_t_enter_are_the_cross_checked_snapshots(name, impl):
+    result, snap = run(name, impl), SNAPSHOTS[name]
+    sw, s = result.switches.set_index("i"), result.summary.iloc[0]
+    for i, phi in snap["phi"].items():
+        assert sw.loc[i, "phi"] == pytest.approx(phi, rel=1e-6), i
+    assert s["t_enter"] == pytest.approx(snap["t_enter"], rel=1e-6)
+    assert s["phi"] == pytest.approx(snap["phi_end"], rel=1e-6)
+
 
 @functools.cache
 def run(name: str, impl: str = "core", **overrides):
     return presets.get(name).run(reference=impl == "reference", **overrides)
+
+
+def assert_premise_and_decrease_from_the_log(r, result):
+    """Conditions 1)-2) at every switch from the logged kappa_v and x, y (with c_m as used), phi_v
+    strictly falling at the switches outside L, and the summary's flags saying the same."""
+    sw, s = result.switches, result.summary.iloc[0]
+    kappa_max = 2 * r["b"] ** 2 * s["c_m"] ** 2 * r["delta_o"] ** 2 / r["m"]
+    theta_old = np.where(sw["sigma"] == 2, r["theta1"], r["theta2"])
+    dist = np.abs((sw["x"] - r["x_d"]) * np.cos(theta_old) + (sw["y"] - r["y_d"]) * np.sin(theta_old))
+    phi = r["k_v"] / 2 * ((sw["x"] - r["x_d"]) ** 2 + (sw["y"] - r["y_d"]) ** 2)
+    np.testing.assert_allclose(sw["phi"], phi, rtol=1e-12)
+    assert (sw["kappa_v"] <= kappa_max).all() and (dist <= r["delta_m"]).all()
+    outside = phi[phi > r["delta_o"] ** 2].to_numpy()
+    assert len(outside) >= 9 and (np.diff(outside) < 0).all()
+    assert s["premise_all"] and s["phi_decreasing"]
 
 
 def test_names_and_fresh_presets():
@@ -49,8 +89,9 @@ def test_fig4_36_switches_the_last_correcting_the_orientation(impl):
     assert (sw["phi"].iloc[:35] > delta_o2).all() and s["n_switch_inside"] == 1
     assert s["t_last_switch"] == t36["t"] and s["sigma"] == 1
     assert abs(s["theta"] - p.robots["theta1"]) < 1e-6 and s["phi"] <= delta_o2
-    # the dwell is long enough: conditions 1)-2) of Theorem 1 hold at every switch, phi_v decreases
-    assert s["premise_all"] and s["phi_decreasing"]
+    # the dwell is long enough: conditions 1)-2) of Theorem 1 hold at every switch (recomputed from
+    # the logged kappa_v and x, y), phi_v decreases from switch to switch outside L (from the log)
+    assert_premise_and_decrease_from_the_log(p.robots, result)
 
 
 @pytest.mark.parametrize("impl", IMPLEMENTATIONS)
@@ -65,9 +106,8 @@ def test_fig5_ten_switches_then_none(impl):
     assert sw.iloc[8]["t"] < s["t_enter"] <= sw.iloc[9]["t"]  # in L after the 9th, for good
     assert sw.iloc[9]["sigma"] == 1 and s["sigma"] == 1
     assert abs(s["theta"] - p.robots["theta1"]) < 1e-6 and s["phi"] <= delta_o2
-    assert s["premise_all"] and s["phi_decreasing"]
+    assert_premise_and_decrease_from_the_log(r := p.robots, result)
     # the v-dynamics are much faster than the w-dynamics: sqrt(k_v/m) / sqrt(k_w/I) >= 10
-    r = p.robots
     assert math.sqrt(r["k_v"] / r["m"]) >= 10 * math.sqrt(r["k_w"] / r["inertia"])
 
 

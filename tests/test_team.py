@@ -88,7 +88,11 @@ def test_fig6_preset_converges_to_a_common_point_and_heading(fig6_result):
     assert len(p.robots) == 4 and s["n"] == 4 and s["status"] == "ok"
     assert s["n_switch"] == 6 and s["n_switch_inside"] == 1 and s["sigma"] == 1
     assert s["premise_all"] and s["phi_decreasing"] and s["ratio_min"] >= s["c_m"]
+    # n_switch == 6 and t_enter == 23.025 are regression snapshots of the core, checked beside by
+    # the independent team reference (test_fig6_snapshots_are_the_team_references_too) and by the
+    # team trajectory and log here
     assert s["t_enter"] == pytest.approx(23.025, abs=1e-9)
+    assert_fig6_log_and_trajectory_agree(p, result)
     assert s["p_e_norm"] < 0.1 * bound and s["phi_v"] <= s["delta_o"] ** 2
     assert s["theta_e_norm"] < 1e-9
     final = result.robots
@@ -104,6 +108,35 @@ def test_fig6_preset_converges_to_a_common_point_and_heading(fig6_result):
     assert list(log["sigma"]) == [2, 1, 2, 1, 2, 1]
     assert (log["dist"] <= s["delta_m"]).all() and (log["kappa_v"] <= s["kappa_max"]).all()
     assert result.trajectory is not None and result.team_trajectory is not None
+
+
+FIG6_PHI = [6.955267498666274, 0.74525282730855, 0.1753456558947613, 0.0441264988479675,
+            0.012239320685395965, 0.0012843752251641713]  # phi_bar_v at the 6 switches, as t_enter
+
+
+def assert_fig6_log_and_trajectory_agree(p, result):
+    """The summary recomputed from the log and the team trajectory (recorded every 20 steps)."""
+    s, log, tr = result.summary.iloc[0], result.switches, result.team_trajectory
+    level = s["delta_o"] ** 2
+    outside = log["phi_v"].to_numpy() > level
+    assert (np.diff(log["phi_v"].to_numpy()[outside]) < 0).all() and (~outside).sum() == 1
+    assert list(outside) == [True] * 5 + [False]  # the 6th switch corrects sigma inside L
+    # t_enter lies in the last recorded gap from outside to inside, and the team stays in
+    inside = tr["phi_v"].to_numpy() <= level
+    first = np.flatnonzero(~inside)[-1] + 1
+    assert inside[first:].all() and tr["t"].iloc[first - 1] < s["t_enter"] <= tr["t"].iloc[first]
+    assert (log["dist"] <= s["delta_m"]).all() and (log["kappa_v"] <= s["kappa_max"]).all()
+    np.testing.assert_allclose(log["phi_v"], FIG6_PHI, rtol=1e-6)
+
+
+def test_fig6_snapshots_are_the_team_references_too():
+    """Provenance of the Fig. 6 snapshots: the numpy team reference, an independent implementation
+    of docs/team.md, gives the same 6 switches, t_enter = 23.025 and phi_bar_v at the switches."""
+    p = presets.fig6()
+    result = reference.simulate_team(p.robots, **p.settings)
+    s = result.summary.iloc[0]
+    assert s["n_switch"] == 6 and s["t_enter"] == pytest.approx(23.025, abs=1e-9)
+    assert_fig6_log_and_trajectory_agree(p, result)
 
 
 def test_fig6_figures_are_written(fig6_result, tmp_path):
