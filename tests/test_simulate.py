@@ -3,15 +3,11 @@
 from __future__ import annotations
 
 import math
-import signal
-import subprocess
-import sys
-import textwrap
-import time
 
 import numpy as np
 import pandas as pd
 import pytest
+from ctrl_c import assert_ctrl_c_interrupts
 
 import passwmr
 from passwmr._result import SUMMARY_OUTPUTS, SWITCH_COLUMNS, TRAJECTORY_COLUMNS
@@ -102,24 +98,7 @@ def test_cm_bound_broadcasts_and_folds_the_angle():
     assert math.isnan(passwmr.cm_bound(1.0, 0.0, 1.0, 0.1, 1.0))
 
 
-def test_ctrl_c_raises_keyboard_interrupt_within_a_second():
-    script = textwrap.dedent(
-        """
-        import sys, passwmr
-        print("ready", flush=True)
-        try:
-            passwmr.simulate({"x0": [1.0] * 64, "y0": 1.0, "theta0": 0.0}, t_end=1e5)
-        except KeyboardInterrupt:
-            print("interrupted", flush=True)
-            sys.exit(0)
-        sys.exit(1)
-        """
+def test_ctrl_c_raises_keyboard_interrupt_promptly():
+    assert_ctrl_c_interrupts(
+        "import passwmr", 'passwmr.simulate({"x0": [1.0] * 64, "y0": 1.0, "theta0": 0.0}, t_end=1e5)'
     )
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
-    assert proc.stdout.readline().strip() == "ready"
-    time.sleep(0.5)  # inside the run by now
-    sent = time.monotonic()
-    proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=10)
-    assert proc.returncode == 0 and "interrupted" in out
-    assert time.monotonic() - sent < 1.0

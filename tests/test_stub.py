@@ -5,8 +5,11 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
+
 
 def test_core_stub_matches_the_native_module():
+    pytest.importorskip("mypy.stubtest", reason="mypy (the test extra) is not installed")
     run = subprocess.run(
         [sys.executable, "-m", "mypy.stubtest", "passwmr._core"], capture_output=True, text=True, check=False
     )

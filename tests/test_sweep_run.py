@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -152,18 +151,22 @@ def test_resume_after_sigkill_gives_the_uninterrupted_dataset(tmp_path):
         "16",
     ]
     env = {**os.environ, "PYTHONHASHSEED": "0"}
-    rng = random.Random()
-    for _ in range(2):  # two kills at random points of the run, then run to the end
+    seen = 0
+    for _ in range(2):  # two kills, each as soon as the run has written a part of its own
         proc = subprocess.Popen(command, stderr=subprocess.DEVNULL, env=env)
-        deadline = time.monotonic() + 60
-        while not any((out / "robots").glob("part-*.parquet")) and time.monotonic() < deadline:
-            time.sleep(0.02)
-        time.sleep(rng.uniform(0.0, 0.6))
-        assert proc.poll() is None, "the sweep finished before it could be killed; make RESUME larger"
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
+        try:
+            deadline = time.monotonic() + 120
+            while len(list((out / "robots").glob("part-*.parquet"))) <= seen:
+                assert proc.poll() is None, "the sweep ended before it wrote a part"
+                assert time.monotonic() < deadline, "no part written in 120 s"
+                time.sleep(0.005)
+            assert proc.poll() is None, "the sweep finished before it could be killed; make RESUME larger"
+        finally:
+            proc.send_signal(signal.SIGKILL)
+            proc.wait()
         parts = sorted((out / "robots").glob("part-*.parquet"))
-        assert 0 < len(parts) < parse(RESUME).n_robots // 16
+        assert seen < len(parts) < parse(RESUME).n_robots // 16
+        seen = len(parts)
         for part in parts:  # no partial file is ever visible
             pq.read_table(part)
     kept = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in (out / "robots").glob("part-*.parquet")}

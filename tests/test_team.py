@@ -5,15 +5,11 @@ naming column, row, value, team and robot), and the API's shape."""
 from __future__ import annotations
 
 import math
-import signal
-import subprocess
-import sys
-import textwrap
-import time
 
 import numpy as np
 import pandas as pd
 import pytest
+from ctrl_c import assert_ctrl_c_interrupts
 
 from passwmr.errors import InvalidInputError
 from passwmr.team import COLUMNS, TEAM_LEVEL, figures, presets, reference, simulate_team
@@ -331,26 +327,9 @@ def test_results_do_not_depend_on_the_thread_count():
     pd.testing.assert_frame_equal(one.robots, two.robots)
 
 
-def test_ctrl_c_raises_keyboard_interrupt_within_a_second():
-    script = textwrap.dedent(
-        """
-        import sys
-        from passwmr.team import simulate_team
-        print("ready", flush=True)
-        try:
-            simulate_team({"team": [0] * 3 + [1] * 3, "x0": [0.0, 1.0, 2.0] * 2, "y0": 1.0,
-                           "theta0": 0.0}, t_end=1e5)
-        except KeyboardInterrupt:
-            print("interrupted", flush=True)
-            sys.exit(0)
-        sys.exit(1)
-        """
+def test_ctrl_c_raises_keyboard_interrupt_promptly():
+    assert_ctrl_c_interrupts(
+        "from passwmr.team import simulate_team",
+        'simulate_team({"team": [0] * 3 + [1] * 3, "x0": [0.0, 1.0, 2.0] * 2, "y0": 1.0, "theta0": 0.0}, '
+        "t_end=1e5)",
     )
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
-    assert proc.stdout.readline().strip() == "ready"
-    time.sleep(0.5)  # inside the run by now
-    sent = time.monotonic()
-    proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=10)
-    assert proc.returncode == 0 and "interrupted" in out
-    assert time.monotonic() - sent < 1.0

@@ -135,7 +135,8 @@ def test_theorem_1_holds_robot_by_robot_recomputed_from_the_log(impl):
     assert ((s["sigma"] == 1) | (got["n_switch_inside"] == 0)).all()
     assert (s["sigma"] == 1).sum() >= len(s) - 2
     theta_sigma = np.where(s["sigma"] == 1, robots["theta1"], robots["theta2"])
-    assert np.abs(s["theta"] - theta_sigma).max() < 2e-2 and np.median(np.abs(s["theta"] - theta_sigma)) < 1e-9
+    error = np.abs(s["theta"] - theta_sigma)
+    assert error.max() < 2e-2 and np.median(error) < 1e-9
     # (13) at every switch outside L, with c_m from (15)
     assert (got["ratio_min"].dropna() >= s["c_m"][got["ratio_min"].notna()]).all()
     # not vacuous: the robots switch outside L, and most enter L by switching
