@@ -164,14 +164,15 @@ def test_robot_that_never_leaves_the_level_set(run):
 
 
 def test_cm_bound_right_angle(run, cm_bound):
-    alpha = math.sqrt(2.0)
-    dpsi = math.asin(0.01 / (alpha * 0.1))
-    expected = alpha * (math.sin(math.pi / 2 - dpsi) - math.sin(dpsi))
+    # The worst point of (13) for M_1 = y axis, M_2 = x axis: the corner (delta_m, y) of the strip
+    # |x| <= delta_m on L's boundary x^2 + y^2 = 2 delta_o^2/k_v; its distance to the strip
+    # |y| <= delta_m over sqrt(phi_v) = delta_o is the bound (a derivation apart from (15)'s).
+    def corner(k_v):
+        return (math.sqrt(2 * 0.1**2 / k_v - 0.01**2) - 0.01) / 0.1
+
+    expected = corner(1.0)
     assert cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.01) == pytest.approx(expected, rel=1e-14)
-    alpha4 = math.sqrt(0.5)
-    dpsi4 = math.asin(0.01 / (alpha4 * 0.1))
-    expected4 = alpha4 * (math.cos(dpsi4) - math.sin(dpsi4))
-    assert cm_bound(4.0, 0.0, math.pi / 2, 0.1, 0.01) == pytest.approx(expected4, rel=1e-14)
+    assert cm_bound(4.0, 0.0, math.pi / 2, 0.1, 0.01) == pytest.approx(corner(4.0), rel=1e-14)
     s = run(dict(x0=[1.0, 1.0], y0=[0.0, 0.0], theta0=[0.0, 0.0], c_m=[math.nan, 0.5]), t_end=0.01).summary
     assert s["c_m"].tolist() == pytest.approx([expected, 0.5], rel=1e-14)
     assert s["kappa_max"].tolist() == pytest.approx([2 * expected**2 * 0.01, 2 * 0.25 * 0.01], rel=1e-14)

@@ -85,11 +85,12 @@ def test_a_robot_that_blows_up_is_reported_not_raised():
 
 
 def test_cm_bound_broadcasts_and_folds_the_angle():
-    alpha = math.sqrt(2.0)
-    dpsi = math.asin(0.01 / (alpha * 0.1))
-    assert passwmr.cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.01) == pytest.approx(
-        alpha * (math.cos(dpsi) - math.sin(dpsi)), rel=1e-15
-    )
+    # theta1 = 0, theta2 = pi/2: M_1 is the y axis, M_2 the x axis. The worst point of (13) is the
+    # corner (delta_m, y) of the strip |x| <= delta_m on L's boundary x^2 + y^2 = 2 delta_o^2/k_v,
+    # whose distance to the strip |y| <= delta_m of M_2, over sqrt(phi_v) = delta_o, is the bound.
+    corner_y = math.sqrt(2 * 0.1**2 / 1.0 - 0.01**2)
+    expected = (corner_y - 0.01) / 0.1
+    assert passwmr.cm_bound(1.0, 0.0, math.pi / 2, 0.1, 0.01) == pytest.approx(expected, rel=1e-14)
     angles = np.array([math.pi / 4, 3 * math.pi / 4, math.pi / 4 + 2 * math.pi])
     out = passwmr.cm_bound(1.0, 0.0, angles, 0.1, 0.01)
     assert out.shape == (3,)
