@@ -11,6 +11,8 @@
 
 mod common;
 
+use std::f64::consts::PI;
+
 use passwmr_core::bounds::{cm_bound, psi_o};
 use passwmr_core::team::potentials::dist_to_t_sigma;
 use passwmr_core::team::supervisor::cm_bound_team;
@@ -53,13 +55,12 @@ fn the_bound_15_is_the_worst_ratio_of_13_over_the_strip_outside_the_level_set() 
     for _ in 0..300 {
         let k_v = stream.uniform(0.2, 5.0);
         let theta1 = stream.uniform(-3.2, 3.2);
-        let theta2 =
-            theta1 + stream.uniform(0.2, 2.9) + if stream.next() < 0.3 { 3.14159 } else { 0.0 };
+        let theta2 = theta1 + stream.uniform(0.2, 2.9) + if stream.next() < 0.3 { PI } else { 0.0 };
         let delta_o = stream.uniform(0.05, 0.5);
         let alpha = (2.0 / k_v).sqrt();
         let delta_m = alpha * delta_o * stream.uniform(0.005, 0.3);
         let bound = cm_bound(k_v, theta1, theta2, delta_o, delta_m);
-        if !(bound > 0.0) {
+        if bound.is_nan() || bound <= 0.0 {
             continue;
         }
         checked += 1;
@@ -161,7 +162,7 @@ fn the_team_bound_holds_over_the_strip_of_t_old_in_p_e_space_and_is_attained() {
         let delta_o = stream.uniform(0.05, 0.4);
         let delta_m = delta_o * stream.uniform(0.005, 0.1);
         let bound = cm_bound_team(&potentials, n, [theta1, theta2], delta_o, delta_m);
-        if !(bound > 0.0) {
+        if bound.is_nan() || bound <= 0.0 {
             continue;
         }
         checked += 1;
