@@ -11,8 +11,9 @@ repository, that
   patched core, so both twins carry the bug).
 
 Only a test failure counts as caught (cargo: a failing test, not a compile error; pytest: exit
-status 1). The test binaries and files most likely to fail run first and a stage stops at its
-first failure, so a caught mutation is cheap; an uncaught one runs everything.
+status 1). The test binaries and files most likely to fail run first (each command builds only the
+test binaries it runs) and a stage stops at its first failure, so a caught mutation is cheap; an
+uncaught one runs everything.
 
     python tests/mutations/catalogue.py                 # every mutation, both stages
     python tests/mutations/catalogue.py --only rk4_weight --stage cargo
@@ -116,8 +117,10 @@ MUTATIONS = (
     ),
 )  # fmt: skip
 
-# The test targets most likely to catch a mutation run first; then the whole suite.
-CARGO_FIRST = ["--lib", "--test", "theorem1", "--test", "bound15", "--test", "run_path", "--test", "batch"]
+# The test targets most likely to catch a mutation run first (each command builds only what it
+# runs: the whole suite's build is the cost to avoid); then the whole suite.
+CARGO_FIRST = (("--test", "theorem1", "--test", "bound15", "--test", "run_path", "--test", "batch"),
+               ("--lib",), ())  # fmt: skip
 PYTEST_FIRST = ["tests/test_theorem1.py", "tests/test_bound15.py", "tests/test_reference_facts.py",
                 "tests/test_presets.py", "tests/test_team.py"]  # fmt: skip
 
@@ -149,10 +152,14 @@ def restore(repo: Path, patches) -> None:
         shutil.copy2(ROOT / name, repo / name)
 
 
-def run(command, cwd: Path, env: dict, log) -> int:
+def run(command, cwd: Path, env: dict, log) -> tuple[int, str]:
+    """Run `command`, its output into the log; (exit status, output)."""
     log.write(f"$ {' '.join(command)}\n")
+    done = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
+    done.stdout += done.stderr
+    log.write(done.stdout)
     log.flush()
-    return subprocess.run(command, cwd=cwd, env=env, stdout=log, stderr=subprocess.STDOUT).returncode
+    return done.returncode, done.stdout
 
 
 def cargo_env(target: Path) -> dict:
@@ -163,14 +170,14 @@ def cargo_env(target: Path) -> dict:
 
 
 def cargo_stage(repo: Path, target: Path, log) -> str:
-    """'caught by <target>' if a cargo test fails, 'MISSED' if all pass, 'error' if it does not build."""
+    """'caught by <targets>' if a cargo test fails, 'MISSED' if all pass, 'error' if it does not build."""
     env = cargo_env(target)
     base = ["nice", "cargo", "test", "-p", "passwmr-core", "--release"]
-    if run([*base, "--no-run"], repo, env, log) != 0:
-        return "error (build)"
-    firsts = [CARGO_FIRST[:1]] + [CARGO_FIRST[i:i + 2] for i in range(1, len(CARGO_FIRST), 2)]
-    for args in [*firsts, []]:
-        if run([*base, *args], repo, env, log) != 0:
+    for args in CARGO_FIRST:
+        code, output = run([*base, *args], repo, env, log)
+        if "could not compile" in output:
+            return "error (build)"
+        if code != 0:
             return "caught by " + (" ".join(args).replace("--test ", "").replace("--", "") or "cargo test")
     return "MISSED"
 
@@ -179,7 +186,7 @@ def pytest_stage(repo: Path, log) -> str:
     env = {**os.environ, "PYTHONPATH": str(repo / "python")}
     base = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-m", "not crosscheck"]
     for files in [[f] for f in PYTEST_FIRST] + [["tests"]]:
-        code = run([*base, *files], repo, env, log)
+        code, _ = run([*base, *files], repo, env, log)
         if code == 1:
             return "caught by " + Path(files[0]).name
         if code not in (0, 5):
@@ -188,7 +195,7 @@ def pytest_stage(repo: Path, log) -> str:
 
 
 def rebuild_module(repo: Path, target: Path, log) -> bool:
-    if run(["nice", "cargo", "build", "--release", "-p", "passwmr-python"], repo, cargo_env(target), log):
+    if run(["nice", "cargo", "build", "--release", "-p", "passwmr-python"], repo, cargo_env(target), log)[0]:
         return False
     (so,) = (repo / "python" / "passwmr").glob("_core*.so")
     shutil.copy2(target / "release" / "lib_core.so", so)
