@@ -172,7 +172,7 @@ def cargo_env(target: Path) -> dict:
 def cargo_stage(repo: Path, target: Path, log) -> str:
     """'caught by <targets>' if a cargo test fails, 'MISSED' if all pass, 'error' if it does not build."""
     env = cargo_env(target)
-    base = ["nice", "cargo", "test", "-p", "passwmr-core", "--release"]
+    base = ["cargo", "test", "-p", "passwmr-core", "--release"]
     for args in CARGO_FIRST:
         code, output = run([*base, *args], repo, env, log)
         if "could not compile" in output:
@@ -195,7 +195,7 @@ def pytest_stage(repo: Path, log) -> str:
 
 
 def rebuild_module(repo: Path, target: Path, log) -> bool:
-    if run(["nice", "cargo", "build", "--release", "-p", "passwmr-python"], repo, cargo_env(target), log)[0]:
+    if run(["cargo", "build", "--release", "-p", "passwmr-python"], repo, cargo_env(target), log)[0]:
         return False
     (so,) = (repo / "python" / "passwmr").glob("_core*.so")
     shutil.copy2(target / "release" / "lib_core.so", so)
