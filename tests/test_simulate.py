@@ -78,7 +78,9 @@ def test_results_are_bit_identical_for_any_thread_count():
 
 
 def test_a_robot_that_blows_up_is_reported_not_raised():
-    robots = {"x0": [1.0, 1.0], "y0": 0.0, "theta0": 0.0, "k_v": [1.0, 1e200]}
+    # a stiff continuous loop is refused before the run (the step guard); under sampled control
+    # (exempt) a gain of 1e200 blows the robot up during the run
+    robots = {"x0": [1.0, 1.0], "y0": 0.0, "theta0": 0.0, "k_v": [1.0, 1e200], "t_c": [0.0, 1e-3]}
     s = passwmr.simulate(robots, t_end=1.0, supervisor="dwell").summary
     assert list(s["status"]) == ["ok", "diverged"]
     assert math.isnan(s["t_enter"][1])
