@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -178,7 +179,9 @@ def cargo_stage(repo: Path, target: Path, log) -> str:
         if "could not compile" in output:
             return "error (build)"
         if code != 0:
-            return "caught by " + (" ".join(args).replace("--test ", "").replace("--", "") or "cargo test")
+            failed = re.findall(r"to rerun pass `-p passwmr-core (--lib|--test \w+)`", output)
+            names = ", ".join(f.replace("--test ", "").replace("--", "") for f in failed)
+            return "caught by " + (names or "cargo test")  # the first failing binary (fail-fast)
     return "MISSED"
 
 
