@@ -74,13 +74,13 @@ MUTATIONS = (
     Mutation(
         "sign_6_decoupling_u_v", "(6): +m d w^2 for -m d w^2 in u_v",
         ((CORE + "control.rs", "self.estimate.coriolis(s[V], s[W]) - feedback",
-          "{ let c = self.estimate.coriolis(s[V], s[W]); Vector2::new(-c[0], c[1]) } - feedback"),),
+          "({ let c = self.estimate.coriolis(s[V], s[W]); Vector2::new(-c[0], c[1]) }) - feedback"),),
         ((REF, "u_v = -m_hat * d_hat * w * w * on", "u_v = m_hat * d_hat * w * w * on"),),
     ),
     Mutation(
         "sign_6_decoupling_u_w", "(6): -m d w v for +m d w v in u_w",
         ((CORE + "control.rs", "self.estimate.coriolis(s[V], s[W]) - feedback",
-          "{ let c = self.estimate.coriolis(s[V], s[W]); Vector2::new(c[0], -c[1]) } - feedback"),),
+          "({ let c = self.estimate.coriolis(s[V], s[W]); Vector2::new(c[0], -c[1]) }) - feedback"),),
         ((REF, "u_w = m_hat * d_hat * w * v * on", "u_w = -m_hat * d_hat * w * v * on"),),
     ),
     Mutation(
