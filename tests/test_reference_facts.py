@@ -211,3 +211,18 @@ def test_proposition_1_fixed_sigma_converges_to_its_submanifold(run):
     assert np.abs(s["theta"] - theta_sigma).max() < 1e-6
     assert np.abs(s[["v", "w"]].to_numpy()).max() < 1e-6 and dist.max() < 1e-4
     assert np.hypot(s["x"], s["y"]).min() > 1e-3  # on M_sigma, not necessarily at the goal
+
+
+def test_cm_bound_at_a_strip_as_wide_as_the_level_set(cm_bound):
+    # delta_m = alpha delta_o exactly (k_v = 2: alpha = 1): dpsi = pi/2, a bound (negative), not NaN
+    assert cm_bound(2.0, 0.0, math.pi / 2, 0.1, 0.1) == pytest.approx(-1.0, abs=1e-15)
+    assert np.isnan(cm_bound(2.0, 0.0, math.pi / 2, 0.1, 0.1 * (1 + 1e-12)))
+
+
+def test_reference_rk4_step_is_the_taylor_polynomial_for_a_linear_field():
+    # y' = y: one classical RK4 step is 1 + h + h^2/2 + h^3/6 + h^4/24, with or without k1 given
+    h = 0.1
+    expected = 1 + h + h**2 / 2 + h**3 / 6 + h**4 / 24
+    (alone,) = reference.rk4_step((1.0,), lambda s: (s[0],), h)
+    (given,) = reference.rk4_step((1.0,), lambda s: (s[0],), h, k1=(1.0,))
+    assert alone == pytest.approx(expected, rel=1e-15) and given == pytest.approx(expected, rel=1e-15)
