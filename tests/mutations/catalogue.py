@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -73,13 +74,13 @@ MUTATIONS = (
     Mutation(
         "sign_6_decoupling_u_v", "(6): +m d w^2 for -m d w^2 in u_v",
         ((CORE + "control.rs", "self.estimate.coriolis(s[V], s[W]) - feedback",
-          "{ let c = self.estimate.coriolis(s[V], s[W]); Vector2::new(-c[0], c[1]) } - feedback"),),
+          "({ let c = self.estimate.coriolis(s[V], s[W]); Vector2::new(-c[0], c[1]) }) - feedback"),),
         ((REF, "u_v = -m_hat * d_hat * w * w * on", "u_v = m_hat * d_hat * w * w * on"),),
     ),
     Mutation(
         "sign_6_decoupling_u_w", "(6): -m d w v for +m d w v in u_w",
         ((CORE + "control.rs", "self.estimate.coriolis(s[V], s[W]) - feedback",
-          "{ let c = self.estimate.coriolis(s[V], s[W]); Vector2::new(c[0], -c[1]) } - feedback"),),
+          "({ let c = self.estimate.coriolis(s[V], s[W]); Vector2::new(c[0], -c[1]) }) - feedback"),),
         ((REF, "u_w = m_hat * d_hat * w * v * on", "u_w = -m_hat * d_hat * w * v * on"),),
     ),
     Mutation(
@@ -178,7 +179,9 @@ def cargo_stage(repo: Path, target: Path, log) -> str:
         if "could not compile" in output:
             return "error (build)"
         if code != 0:
-            return "caught by " + (" ".join(args).replace("--test ", "").replace("--", "") or "cargo test")
+            failed = re.findall(r"to rerun pass `-p passwmr-core (--lib|--test \w+)`", output)
+            names = ", ".join(f.replace("--test ", "").replace("--", "") for f in failed)
+            return "caught by " + (names or "cargo test")  # the first failing binary (fail-fast)
     return "MISSED"
 
 
