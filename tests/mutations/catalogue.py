@@ -112,8 +112,8 @@ MUTATIONS = (
     Mutation(
         "rk4_weight", "RK4 weights (2, 2, 1, 1) for (1, 2, 2, 1) in the run's step",
         ((CORE + "integrator.rs",
-          "&k3, T::splat(dt));\n    s + (k1 + (k2 + k3) * T::splat(2.0) + k4)",
-          "&k3, T::splat(dt));\n    s + ((k1 + k2) * T::splat(2.0) + k3 + k4)"),),
+          "let step = s + (k1 + (k2 + k3) * T::splat(2.0) + k4) * sixth;",
+          "let step = s + ((k1 + k2) * T::splat(2.0) + k3 + k4) * sixth;"),),
         ((REF, "s + dt / 6 * (a + 2 * b + 2 * c + d)", "s + dt / 6 * (2 * a + 2 * b + c + d)"),),
     ),
 )  # fmt: skip
