@@ -422,7 +422,12 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             let switch = l.decision.switch & instant[i] & !polar;
             // a lane's run ends at its first non-finite or collided state: not counted
             let counted = !done[i] & l.finite;
-            drift_max[i] = drift_max[i].max(if counted { l.drift } else { 0.0 });
+            // a plain select, not f64::max (whose NaN rule costs a compare and a blend more)
+            drift_max[i] = if counted & (l.drift > drift_max[i]) {
+                l.drift
+            } else {
+                drift_max[i]
+            };
             let breaks = counted & checked[i] & !broken[i] & (l.drift > ENERGY_TOLERANCE);
             attention |= !done[i] & (switch | !l.finite | (l.now_inside != inside[i]) | breaks);
         }

@@ -14,8 +14,8 @@ mod common;
 use std::f64::consts::PI;
 
 use passwmr_core::bounds::{cm_bound, psi_o};
-use passwmr_core::team::potentials::dist_to_t_sigma;
 use passwmr_core::team::bounds::cm_bound_team;
+use passwmr_core::team::potentials::dist_to_t_sigma;
 use passwmr_core::team::{Graph, Potentials};
 
 /// The smallest dist(p, strip of M_new)/sqrt(phi_v) over the strip of M_old outside L, found by
