@@ -106,8 +106,14 @@ def test_fig6_preset_converges_to_a_common_point_and_heading(fig6_result):
     assert result.trajectory is not None and result.team_trajectory is not None
 
 
-FIG6_PHI = [6.955267498666274, 0.74525282730855, 0.1753456558947613, 0.0441264988479675,
-            0.012239320685395965, 0.0012843752251641713]  # phi_bar_v at the 6 switches, as t_enter
+FIG6_PHI = [
+    6.955267498666274,
+    0.74525282730855,
+    0.1753456558947613,
+    0.0441264988479675,
+    0.012239320685395965,
+    0.0012843752251641713,
+]  # phi_bar_v at the 6 switches, as t_enter
 
 
 def assert_fig6_log_and_trajectory_agree(p, result):
