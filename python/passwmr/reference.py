@@ -254,6 +254,11 @@ def energy(state, theta_sigma, p):
     return p["m"] * v * v / 2 + p["inertia"] * w * w / 2 + phi_v(x, y, p) + p["k_w"] * e * e / 2
 
 
+def _per_energy(e):
+    """1/E where E > 0, else 0 (a robot at rest: its drift is then 0, whatever the rounding)."""
+    return np.where(e > 0, 1 / np.where(e > 0, e, 1), 0.0)
+
+
 def dissipation(state, p):
     """b v^2 + b_w w^2, the rate at which (6)'s damping takes energy out."""
     return p["b"] * state[3] ** 2 + p["b_w"] * state[4] ** 2
@@ -402,7 +407,7 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
     dissipated = np.zeros(n)
     e0 = energy(state, theta_of(sigma, p["theta1"], p["theta2"]), p)
     balance = e0.copy()
-    per_energy = np.where(e0 > 0, 1 / np.where(e0 > 0, e0, 1), 0.0)
+    per_energy = _per_energy(e0)
     drift_max = np.zeros(n)
     inaccurate_k = np.full(n, -1)
     switch_chunks, traj_chunks = [], []
@@ -488,7 +493,7 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
                 sigma[j] = new_sigma  # in effect from step k + 1
                 e_new = energy(state, theta_of(sigma, p["theta1"], p["theta2"]), p)[j]  # a new segment
                 balance[j] = e_new + dissipated[j]
-                per_energy[j] = np.where(e_new > 0, 1 / np.where(e_new > 0, e_new, 1), 0.0)
+                per_energy[j] = _per_energy(e_new)
                 keep = n_switch[j] <= log_switches
                 jk = j[keep]
                 switch_chunks.append({"robot": jk, "i": n_switch[jk], "k": np.full(jk.shape, k),

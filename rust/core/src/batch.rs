@@ -143,14 +143,11 @@ pub fn run_batch_with(
         });
     }
     check_threads(threads)?;
-    // No more threads than tasks: more could only idle (threads = 10,000 for 200 robots spent
-    // a minute creating them); results do not depend on the count.
-    let threads = threads.map(|n| n.min(robots.len().div_ceil(TASK)).max(1));
     if threads == Some(1) || robots.len() <= TASK {
         // One task, or one thread: on the calling thread, without waking or building a pool
         // (a small call costs tens of microseconds less).
         let runs = kernel.run(robots, settings, cancel);
-        return in_pool(None, cancel, || runs);
+        return in_pool(None, 1, cancel, || runs);
     }
     let work = || -> Option<Vec<RobotRun>> {
         let tasks: Option<Vec<Vec<RobotRun>>> = robots
@@ -159,7 +156,7 @@ pub fn run_batch_with(
             .collect();
         tasks.map(|t| t.into_iter().flatten().collect())
     };
-    in_pool(threads, cancel, work)
+    in_pool(threads, robots.len().div_ceil(TASK), cancel, work)
 }
 
 /// Zero threads cannot run anything: refused wherever a thread count comes in.
@@ -174,15 +171,18 @@ fn check_threads(threads: Option<usize>) -> Result<(), Error> {
     Ok(())
 }
 
-/// Run `work` on rayon's global pool (`threads = None`) or on a pool of its own; a `work` that
-/// returns None, or a cancel flag raised meanwhile, means the run was interrupted.
+/// Run `work` on rayon's global pool (`threads = None`) or on a pool of its own of at most
+/// `units` threads, the pieces the work splits into: more could only idle (threads = 10,000 for
+/// 200 robots spent a minute creating them), and results do not depend on the count. A `work`
+/// that returns None, or a cancel flag raised meanwhile, means the run was interrupted.
 pub fn in_pool<T: Send>(
     threads: Option<usize>,
+    units: usize,
     cancel: &AtomicBool,
     work: impl FnOnce() -> Option<T> + Send,
 ) -> Result<T, Error> {
     check_threads(threads)?;
-    let out = match threads {
+    let out = match threads.map(|n| n.min(units.max(1))) {
         None => work(),
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -265,8 +265,7 @@ fn robots_in(
         return piece(start); // one piece: no pool to wake or build
     }
     let starts: Vec<usize> = (start..stop).step_by(PIECE).collect();
-    let threads = threads.map(|n| n.min(starts.len()));
-    let pieces: Vec<Result<Vec<Robot>, Error>> = in_pool(threads, cancel, || {
+    let pieces: Vec<Result<Vec<Robot>, Error>> = in_pool(threads, starts.len(), cancel, || {
         Some(starts.par_iter().map(|&a| piece(a)).collect())
     })?;
     let mut robots = Vec::with_capacity(stop - start);

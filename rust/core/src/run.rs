@@ -11,7 +11,7 @@ use crate::baseline::{PolarGains, PolarLaw};
 use crate::control::{ControlLaw, Gains};
 use crate::drive::{Drive, Options};
 use crate::integrator::rk4_step_from;
-use crate::model::{Plant, State, THETA, V, X, Y};
+use crate::model::{Plant, State, THETA, V, W, X, Y};
 use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
 use crate::real::{Lanes, Real, sin_cos};
@@ -305,12 +305,13 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         !polar && r.n_c == 0 && !r.sensor.is_noisy() && !r.wheels.tau_max.is_finite()
     });
     let k_w = gather(robots, |r| r.gains.k_w);
-    let energy = |s: &State<Lanes<L>>, phi: Lanes<L>, theta_sigma: Lanes<L>| {
+    // E from the kappa_v and phi_v the step computes anyway
+    let energy = |s: &State<Lanes<L>>, kappa_v: Lanes<L>, phi: Lanes<L>, theta_sigma: Lanes<L>| {
         let e = s[THETA] - theta_sigma;
-        plant.kappa(s) + phi + k_w * e * e * 0.5
+        kappa_v + plant.inertia * s[W] * s[W] * 0.5 + phi + k_w * e * e * 0.5
     };
     let mut dissipated = Lanes::<L>::splat(0.0);
-    let e0 = energy(&s, phi0, theta_sigma);
+    let e0 = energy(&s, plant.kappa_v(s[V]), phi0, theta_sigma);
     // per segment: the balance's value at its start, and 1 / the energy then
     let mut balance = e0;
     let inverse = |e: f64| if e > 0.0 { 1.0 / e } else { 0.0 };
@@ -400,7 +401,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         // The common case is branch-free over the lanes; a lane that switches, stops being
         // finite or crosses the boundary of L_{delta_o^2} takes the slow path below.
         let clearance = potential.clearance(s[X], s[Y]);
-        let drift = energy(&s, phi, theta_sigma) + dissipated - balance;
+        let drift = energy(&s, kappa_v, phi, theta_sigma) + dissipated - balance;
         let look = |i: usize| Look {
             // not finite, or not in the free space: a collision ends the run like a divergence
             finite: s
@@ -480,12 +481,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     theta_sigma.0[i] = robot(i).theta_sigma(sigma[i]);
                     (normal_cos.0[i], normal_sin.0[i]) = normal;
                     // a new segment of the balance, with the new signal's potential
-                    let e = at(
-                        |x, y| energy(&s, potential.phi_v(x, y), theta_sigma),
-                        i,
-                        x,
-                        y,
-                    );
+                    let e = energy(&s, kappa_v, phi, theta_sigma).0[i];
                     balance.0[i] = e + dissipated.0[i];
                     per_energy[i] = inverse(e);
                     b.n_switch += 1;

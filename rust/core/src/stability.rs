@@ -48,7 +48,7 @@ pub struct SwitchingLoop {
 
 /// The loop of (6) linearized at rest: the v-loop m s^2 + b s + k_v (along the heading, from
 /// (8)) and the w-loop I s^2 + b_w s + k_w (9); the decoupling terms vanish at rest.
-pub fn switching_modes(l: &SwitchingLoop) -> Vec<Mode> {
+pub fn switching_modes(l: &SwitchingLoop) -> [Mode; 4] {
     // name the gain that makes each loop fast: its damping or its stiffness
     let (v, v_value) = if l.b * l.b > 4.0 * l.m * l.k_v {
         ("b", l.b)
@@ -72,7 +72,9 @@ pub fn switching_modes(l: &SwitchingLoop) -> Vec<Mode> {
         equation: "inertia s^2 + b_w s + k_w = 0",
         lambda,
     });
-    v_loop.into_iter().chain(w_loop).collect()
+    let [v1, v2] = v_loop;
+    let [w1, w2] = w_loop;
+    [v1, v2, w1, w2] // an array: the guard runs for every robot, so no allocation
 }
 
 /// The polar baseline's rates: its inner loops relax at k_inner m_hat/m and
@@ -83,14 +85,14 @@ pub fn polar_modes(
     inertia_ratio: f64,
     k_rho: f64,
     k_alpha: f64,
-) -> Vec<Mode> {
+) -> [Mode; 4] {
     let real = |column, value, equation, rate: f64| Mode {
         column,
         value,
         equation,
         lambda: Complex::new(-rate, 0.0),
     };
-    vec![
+    [
         real(
             "k_inner",
             k_inner,

@@ -7,24 +7,9 @@ use std::sync::atomic::AtomicBool;
 
 use passwmr_core::{Status, SupervisorKind, run_robot};
 
-/// The fig4 preset's robot (python/passwmr/presets.py).
-const FIG4: [(&str, f64); 11] = [
-    ("x0", 0.5),
-    ("y0", 1.0),
-    ("b", 106.0),
-    ("k_v", 2.0e4),
-    ("k_w", 400.0),
-    ("b_w", 40.0),
-    ("delta_o", 10.0),
-    ("delta_m", 0.01),
-    ("tau_d", 0.5),
-    ("d", 0.05),
-    ("theta2", std::f64::consts::FRAC_PI_2),
-];
-
 fn fig4(dt: f64, t_end: f64) -> passwmr_core::Outcome {
     let settings = common::settings(SupervisorKind::Dwell, dt, t_end);
-    let robot = common::robot(&FIG4, &settings);
+    let robot = common::robot(&common::FIG4, &settings);
     run_robot(&robot, &settings, &AtomicBool::new(false))
         .unwrap()
         .outcome

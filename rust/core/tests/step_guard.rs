@@ -5,17 +5,6 @@ mod common;
 
 use passwmr_core::{Error, SupervisorKind};
 
-/// The fig4 preset's robot: m = 1, b = 106, k_v = 2e4 (|lambda| = 141.4 rad/s).
-const FIG4: [(&str, f64); 7] = [
-    ("x0", 0.5),
-    ("y0", 1.0),
-    ("b", 106.0),
-    ("k_v", 2.0e4),
-    ("k_w", 400.0),
-    ("b_w", 40.0),
-    ("delta_o", 10.0),
-];
-
 fn refusal(dt: f64, overrides: &[(&str, f64)]) -> Option<Error> {
     let settings = common::settings(SupervisorKind::Dwell, dt, 1.0);
     let ok = [("x0", 0.1), ("y0", 0.1)];
@@ -25,9 +14,9 @@ fn refusal(dt: f64, overrides: &[(&str, f64)]) -> Option<Error> {
 #[test]
 fn the_fig4_robot_is_refused_past_the_edge_of_the_region_and_runs_inside_it() {
     // the edge, from |R(lambda h)| = 1 for lambda = -53 +- 131.1i: h = 0.019318
-    assert!(refusal(0.0193, &FIG4).is_none());
+    assert!(refusal(0.0193, &common::FIG4).is_none());
     for dt in [0.0194, 0.02, 0.025] {
-        match refusal(dt, &FIG4) {
+        match refusal(dt, &common::FIG4) {
             Some(Error::InvalidValue {
                 field,
                 robot,
@@ -59,6 +48,6 @@ fn an_overdamped_loop_names_its_damping_and_the_w_loop_its_own_gains() {
 
 #[test]
 fn sampled_control_is_exempt() {
-    let sampled = [FIG4.as_slice(), &[("t_c", 0.05)]].concat();
+    let sampled = [common::FIG4.as_slice(), &[("t_c", 0.05)]].concat();
     assert!(refusal(0.025, &sampled).is_none());
 }

@@ -5,12 +5,12 @@ mod common;
 
 use std::sync::atomic::AtomicBool;
 
-use passwmr_core::{Kernel, SupervisorKind, run_batch_with, run_robot};
+use passwmr_core::{Kernel, Robot, Settings, SupervisorKind, run_batch_with, run_robot};
 
 /// Stiff, well-damped robots over a long horizon: their state decays below 1e-308 long before
 /// the end (the default sweep's robots at rest).
-fn settling(n: usize) -> Vec<[(&'static str, f64); 9]> {
-    (0..n)
+fn settling(n: usize, settings: &Settings) -> Vec<Robot> {
+    let overrides: Vec<[(&str, f64); 9]> = (0..n)
         .map(|i| {
             let f = i as f64 / n as f64;
             [
@@ -25,15 +25,15 @@ fn settling(n: usize) -> Vec<[(&'static str, f64); 9]> {
                 ("tau_d", 0.5),
             ]
         })
-        .collect()
+        .collect();
+    let refs: Vec<&[(&str, f64)]> = overrides.iter().map(|o| o.as_slice()).collect();
+    common::robots(&refs, settings).unwrap()
 }
 
 #[test]
 fn settled_states_hold_no_subnormal_and_agree_across_kernels_and_threads() {
     let settings = common::settings(SupervisorKind::Dwell, 1e-3, 60.0);
-    let overrides = settling(37);
-    let refs: Vec<&[(&str, f64)]> = overrides.iter().map(|o| o.as_slice()).collect();
-    let robots = common::robots(&refs, &settings).unwrap();
+    let robots = settling(37, &settings);
     let cancel = AtomicBool::new(false);
     let alone: Vec<_> = robots
         .iter()
@@ -82,9 +82,7 @@ fn settled_states_hold_no_subnormal_and_agree_across_kernels_and_threads() {
 #[test]
 fn far_more_threads_than_work_give_the_same_results_at_once() {
     let settings = common::settings(SupervisorKind::Theorem, 1e-3, 0.5);
-    let overrides = settling(50);
-    let refs: Vec<&[(&str, f64)]> = overrides.iter().map(|o| o.as_slice()).collect();
-    let robots = common::robots(&refs, &settings).unwrap();
+    let robots = settling(50, &settings);
     let cancel = AtomicBool::new(false);
     let kernel = Kernel::detect();
     let start = std::time::Instant::now();

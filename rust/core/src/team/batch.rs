@@ -18,13 +18,11 @@ pub fn run_teams(
     threads: Option<usize>,
     cancel: &AtomicBool,
 ) -> Result<Vec<TeamRun>, Error> {
-    // no more threads than teams (results do not depend on the count)
-    let threads = threads.map(|n| n.min(teams.len().max(1)));
     let work = || -> Option<Vec<TeamRun>> {
         teams
             .par_iter()
             .map(|team| run_team(team, settings, cancel))
             .collect()
     };
-    in_pool(threads, cancel, work)
+    in_pool(threads, teams.len(), cancel, work)
 }

@@ -72,3 +72,19 @@ impl Stream {
         low + (high - low) * self.next()
     }
 }
+
+/// The fig4 preset's robot (python/passwmr/presets.py): m = 1, b = 106, k_v = 2e4
+/// (|lambda| = 141.4 rad/s), k_w = 400, b_w = 40, delta_o = 10, delta_m = 0.01, tau_d = 0.5.
+pub const FIG4: [(&str, f64); 11] = [
+    ("x0", 0.5),
+    ("y0", 1.0),
+    ("b", 106.0),
+    ("k_v", 2.0e4),
+    ("k_w", 400.0),
+    ("b_w", 40.0),
+    ("delta_o", 10.0),
+    ("delta_m", 0.01),
+    ("tau_d", 0.5),
+    ("d", 0.05),
+    ("theta2", std::f64::consts::FRAC_PI_2),
+];
