@@ -17,7 +17,7 @@ import pandas as pd
 from ..errors import InvalidInputError
 from . import sampling
 from .bounds import bound_columns
-from .dataset import Dataset
+from .dataset import Dataset, _write_parquet
 
 FILE = "dt-check.parquet"
 # what must not change with the step: the run's outcome, the count, and each claim's flag
@@ -82,10 +82,10 @@ def check_dt(data: Dataset, *, fraction: float = 0.01, minimum: int = 200, seed:
 
 
 def write(data: Dataset, table: pd.DataFrame) -> Path:
+    """The table beside the dataset, written as the store writes its parts (atomically, synced,
+    a full disk said in one line)."""
     path = Path(data.root) / FILE
-    tmp = path.with_name(path.name + ".tmp")
-    table.to_parquet(tmp, index=False)
-    tmp.replace(path)
+    _write_parquet(path, table, {})
     return path
 
 
