@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _core
 from ._robots import _numbers
+from ._types import Bound
 from .errors import InvalidInputError
 
 # what simulate requires of the same columns (the core's rules, docs/semantics.md); delta_m = 0,
@@ -13,7 +15,13 @@ from .errors import InvalidInputError
 _POSITIVE = ("k_v", "delta_o")
 
 
-def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
+def cm_bound(
+    k_v: npt.ArrayLike,
+    theta1: npt.ArrayLike,
+    theta2: npt.ArrayLike,
+    delta_o: npt.ArrayLike,
+    delta_m: npt.ArrayLike,
+) -> Bound:
     """alpha [sin(psi_o - dpsi) - sin(dpsi)] of (15), broadcasting its arguments like numpy.
 
     NaN where delta_m > alpha delta_o (the strip is wider than the level set); a scalar for

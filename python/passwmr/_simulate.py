@@ -18,6 +18,7 @@ import numpy as np
 from . import _core
 from ._result import Result, build
 from ._robots import to_columns
+from ._types import Robots
 from ._world import SphereWorld
 from .errors import InvalidInputError, OutputTooLargeError, compact_numbers
 
@@ -32,7 +33,7 @@ _CHECK_ABOVE = 1 << 26  # outputs below 64 MB are not checked against the memory
 
 
 def simulate(
-    robots,
+    robots: Robots,
     *,
     dt: float = 1e-3,
     t_end: float = 30.0,

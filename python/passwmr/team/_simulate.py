@@ -6,12 +6,13 @@ import numpy as np
 
 from .. import _core
 from .._simulate import _STATE_BYTES, _SUMMARY_BYTES, check_output, core_errors, settings
+from .._types import Robots
 from ._columns import to_team_columns
 from ._result import TeamResult, build
 
 
 def simulate_team(
-    robots,
+    robots: Robots,
     *,
     graph: str = "chain",
     dt: float = 1e-3,

@@ -1,0 +1,44 @@
+"""How a user's code calls the public API, checked by mypy --strict (tests/test_typing.py).
+
+Never run: mypy reads it. assert_type fails the check when an annotation drifts from what the
+API returns; --disallow-untyped-calls fails it when a public function loses its annotations.
+"""
+
+from __future__ import annotations
+
+from typing_extensions import assert_type
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+
+import passwmr
+from passwmr.errors import InvalidInputError, PasswmrError
+
+
+def robots() -> None:
+    result = passwmr.simulate({"x0": np.linspace(-1, 1, 8), "k_v": 2.0}, dt=1e-3, t_end=5.0)
+    assert_type(result, passwmr.Result)
+    assert_type(result.summary, pd.DataFrame)
+    assert_type(result.trajectory, pd.DataFrame | None)
+    frame = pd.DataFrame({"x0": [0.5], "y0": [1.0]})
+    assert_type(passwmr.simulate(frame, supervisor="dwell", threads=2), passwmr.Result)
+
+
+def teams() -> None:
+    result = passwmr.simulate_team({"team": [0, 0], "robot": [0, 1]}, graph="complete")
+    assert_type(result, passwmr.TeamResult)
+
+
+def bound() -> None:
+    c_m = passwmr.cm_bound(1.0, 0.0, np.pi / 2, 0.3, 0.01)
+    assert_type(c_m, float | npt.NDArray[np.float64])
+
+
+def errors() -> None:
+    try:
+        passwmr.simulate({"k_v": -1.0})
+    except InvalidInputError as exc:
+        assert_type(exc.column, str | None)
+        assert_type(exc.row, int | None)
+        assert isinstance(exc, PasswmrError)
