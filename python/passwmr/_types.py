@@ -3,17 +3,23 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Union
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
-
-if TYPE_CHECKING:
-    import pandas as pd
+import pandas as pd
 
 # A column: a scalar (broadcast) or a 1-D array of one value per robot.
-Column = Union[float, int, bool, str, npt.ArrayLike]
+Column: TypeAlias = float | int | bool | str | npt.ArrayLike
 # The robots of a run: a DataFrame, or a mapping of column name to a scalar or a 1-D array.
-Robots = Union["pd.DataFrame", Mapping[str, Column]]
+Robots: TypeAlias = pd.DataFrame | Mapping[str, Column]
 # cm_bound's result: a float for scalar input, else an array of the broadcast shape.
-Bound = Union[float, npt.NDArray[np.float64]]
+Bound: TypeAlias = float | npt.NDArray[np.float64]
+
+if TYPE_CHECKING:  # the results import this module's neighbours: named for the checker only
+    from ._result import Result
+    from .rotating import RotatingResult
+    from .team import TeamResult
+
+    # What the plots draw: any result with a trajectory.
+    AnyResult: TypeAlias = Result | TeamResult | RotatingResult

@@ -14,6 +14,8 @@ The plots need the trajectory: run with `record_every` (every 5-20 steps gives s
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -22,6 +24,12 @@ from matplotlib.figure import Figure
 from .errors import InvalidInputError
 from .figures import _style, plane
 from .figures.series import plot_series
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
+    from matplotlib.axes import Axes
+
+    from ._types import AnyResult
 
 __all__ = ["path", "quantiles", "series"]
 
@@ -62,7 +70,7 @@ def _title(row, robot: int, switches: pd.DataFrame) -> str:
     return f"Robot {robot}: {int(row['n_switch'])} switches{kept}{status}"
 
 
-def path(result, robot: int = 0, *, inset: bool | None = None, title: str | None = None) -> Figure:
+def path(result: AnyResult, robot: int = 0, *, inset: bool | None = None, title: str | None = None) -> Figure:
     """The (x, y) plane of one robot, as Figs. 4-5: M_1, M_2 and their strips, the level set L,
     the path coloured by time, the numbered switching points and the entry into L.
 
@@ -135,7 +143,7 @@ def _emptiest_corner(x, y, limits, size: float = 0.37) -> tuple[float, float, fl
     return (a, b, size, size)
 
 
-def series(result, robot: int = 0, *, title: str | None = None) -> Figure:
+def series(result: AnyResult, robot: int = 0, *, title: str | None = None) -> Figure:
     """One robot's time series, as Figs. 4-5: theta, phi_v (with delta_o^2), kappa_v (with the
     bound of condition 1)) and sigma, the switching times and the entry into L marked.
 
@@ -161,8 +169,9 @@ def series(result, robot: int = 0, *, title: str | None = None) -> Figure:
                            title=title, rotating="theta_ref" in traj)  # fmt: skip
 
 
-def quantiles(result, column: str = "phi", *, q=QUANTILES, robots=None, log: bool | None = None,
-              ax=None) -> Figure:  # fmt: skip
+def quantiles(result: AnyResult, column: str = "phi", *, q: Sequence[float] = QUANTILES,
+              robots: npt.ArrayLike | None = None, log: bool | None = None,
+              ax: Axes | None = None) -> Figure:  # fmt: skip
     """Quantile bands of a trajectory column over the robots at every recorded time: the median as a
     line and each pair (q[i], q[-1-i]) as a band, as DifferentialEquations.jl's EnsembleSummary.
 

@@ -6,11 +6,10 @@ API returns; --disallow-untyped-calls fails it when a public function loses its 
 
 from __future__ import annotations
 
-from typing_extensions import assert_type
-
 import numpy as np
 import numpy.typing as npt
 import pandas as pd
+from typing_extensions import assert_type
 
 import passwmr
 from passwmr.errors import InvalidInputError, PasswmrError
@@ -42,3 +41,14 @@ def errors() -> None:
         assert_type(exc.column, str | None)
         assert_type(exc.row, int | None)
         assert isinstance(exc, PasswmrError)
+
+
+def plots() -> None:
+    from matplotlib.figure import Figure
+
+    import passwmr.plot
+
+    result = passwmr.simulate({"x0": 0.5, "y0": 1.0}, record_every=10)
+    assert_type(passwmr.plot.path(result, 0), Figure)
+    assert_type(passwmr.plot.series(result), Figure)
+    assert_type(passwmr.plot.quantiles(result, "phi", q=(0.1, 0.5, 0.9)), Figure)
