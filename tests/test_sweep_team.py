@@ -22,6 +22,7 @@ from passwmr.sweep.distributions import Distribution, Fixed, Grid
 from passwmr.sweep.spec import differences
 from passwmr.sweep.summarize import TEAM_CLAIMS, claims, summarize
 from passwmr.team import simulate_team
+from passwmr.team._columns import TEAM_LEVEL
 from passwmr.team._result import SUMMARY_OUTPUTS, SWITCH_COLUMNS
 
 SPEC = """
@@ -204,7 +205,7 @@ def test_the_teams_table_is_simulate_team_run_on_the_spec(reference):
     assert reference.complete and len(teams) == spec.n_teams == 96
     np.testing.assert_array_equal(teams["team"], np.arange(spec.n_teams))
     assert list(teams.columns) == [
-        *team.ID_COLUMNS, *team.INPUT_COLUMNS, *(c for c in team.TEAM_LEVEL if c != "c_m"), *SUMMARY_OUTPUTS,
+        *team.ID_COLUMNS, *team.INPUT_COLUMNS, *(c for c in TEAM_LEVEL if c != "c_m"), *SUMMARY_OUTPUTS,
         *team.CLAIM_COLUMNS,
     ]  # fmt: skip
     assert list(reference.switches.columns) == list(SWITCH_COLUMNS)

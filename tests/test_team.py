@@ -12,7 +12,8 @@ import pytest
 from ctrl_c import assert_ctrl_c_interrupts
 
 from passwmr.errors import InvalidInputError
-from passwmr.team import COLUMNS, TEAM_LEVEL, figures, presets, reference, simulate_team
+from passwmr.figures import team as figures
+from passwmr.team import COLUMNS, TEAM_LEVEL, presets, reference, simulate_team
 from passwmr.team._result import (
     SUMMARY_OUTPUTS,
     SWITCH_COLUMNS,

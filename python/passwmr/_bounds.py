@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _core
+from ._core import cm_bound as _core_cm_bound
 from ._robots import _numbers
 from .errors import InvalidInputError
 
@@ -43,5 +43,5 @@ def cm_bound(k_v, theta1, theta2, delta_o, delta_m):
                 else "must be >= 0"
             )
             raise InvalidInputError(f"{name}[{i}] = {float(a[i])!r}: {reason}")
-    out = _core.cm_bound(*flat).reshape(shape)
+    out = _core_cm_bound(*flat).reshape(shape)
     return float(out) if out.ndim == 0 else out

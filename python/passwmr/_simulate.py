@@ -15,7 +15,7 @@ import os
 
 import numpy as np
 
-from . import _core
+from ._core import simulate as _core_simulate
 from ._result import Result, build
 from ._robots import to_columns
 from ._world import SphereWorld
@@ -66,7 +66,7 @@ def simulate(
         summary=_SUMMARY_BYTES,
     )  # fmt: skip
     with core_errors():
-        summary, switches, trajectory = _core.simulate(
+        summary, switches, trajectory = _core_simulate(
             columns, args["dt"], args["t_end"], str(supervisor), args["decouple"],
             args["log_switches"], args["record_every"], args["threads"], str(controller),
             None if world is None else world.as_dict(),

@@ -79,7 +79,7 @@ def path(result, robot: int = 0, *, inset: bool | None = None, title: str | None
         Default: the robot, its switch count and its status.
     """
     if _is_team(result):
-        from .team.figures import paths_figure
+        from .figures.team import paths_figure
 
         with _style.style():
             return paths_figure(result, robot)
@@ -150,7 +150,7 @@ def series(result, robot: int = 0, *, title: str | None = None) -> Figure:
         Default: the robot, its switch count and its status.
     """
     if _is_team(result):
-        from .team.figures import series_figure
+        from .figures.team import series_figure
 
         with _style.style():
             return series_figure(result, robot)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from . import _core
+from ._core import validate as _core_validate
 from ._robots import to_columns
 from .errors import InvalidInputError
 from .reference import control_law, phi_v, plant
@@ -106,7 +106,7 @@ def simulate(robots, *, omega_r, dt: float = 1e-3, t_end: float = 30.0, decouple
              record_every: int | None = None) -> RotatingResult:  # fmt: skip
     """Integrate every robot of `robots` with the rotating reference theta_ref(t) (module docstring)."""
     columns, rate = _broadcast(to_columns(robots), omega_r)
-    _core.validate(columns, dt, t_end, "dwell", 0, record_every, None)
+    _core_validate(columns, dt, t_end, "dwell", 0, record_every, None)
     p = dict(columns)
     n = rate.shape[0]
     n_steps = math.floor(t_end / dt + 0.5)

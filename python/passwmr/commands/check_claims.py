@@ -30,7 +30,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..claims import check, read_claims, table
-    from ..sweep.dataset import load
+    from ..sweep import load
 
     study = Path(args.study)
     data = load(args.dir)
@@ -47,14 +47,14 @@ def run(args) -> int:
 
 def reduced_spec(study: Path, reduced: dict | None):
     """The spec STUDY.toml, with the sweep keys of [reduced] (samples, replicates) if given."""
+    from ..sweep import from_dict
     from ..sweep import spec as spec_module
-    from ..sweep import team
 
     path = study.with_suffix(".toml")
     text, name = spec_module.read_file(path)
     data = spec_module.tomllib.loads(text)
     data.setdefault("sweep", {}).update(reduced or {})
-    return (team.parse if team.is_team_spec(text) else spec_module.parse)(data, default_name=name)
+    return from_dict(data, name=name)
 
 
 def _same_spec(study: Path, data, reduced: dict | None) -> None:

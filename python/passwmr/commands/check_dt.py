@@ -22,8 +22,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..sweep import check_dt
-    from ..sweep.dataset import load
+    from ..sweep import check_dt, load
 
     data = load(args.dir)
     table = check_dt.check_dt(

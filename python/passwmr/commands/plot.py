@@ -21,13 +21,14 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..sweep import team
-    from ..sweep.dataset import TeamDataset, load
+    from ..sweep import load
     from ..sweep.plots import plot_all
+    from ..sweep.team import TeamDataset
+    from ..sweep.team_plots import plot_all as plot_teams
 
     data = load(args.dir)
     if isinstance(data, TeamDataset):  # a team sweep (Sec. V) has figures of its own
-        paths = team.plot_all(data, args.out)
+        paths = plot_teams(data, args.out)
     else:
         paths = plot_all(data, args.out, tuple(args.heatmap) if args.heatmap else None)
     for path in paths:

@@ -18,7 +18,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..sweep.dataset import load
+    from ..sweep import load
     from ..sweep.summarize import summarize
 
     print(summarize(load(args.dir)))

@@ -51,7 +51,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..errors import PasswmrError
-    from ..sweep import dataset
+    from ..sweep import load
     from ..sweep.summarize import summarize
 
     try:
@@ -69,7 +69,7 @@ def run(args) -> int:
     except OSError as exc:  # a file the store does not write itself (the spec, a temporary)
         raise PasswmrError(f"{exc.filename or args.out}: {exc.strerror or exc}") from None
     if args.summary:
-        print(summarize(dataset.load(args.out)))
+        print(summarize(load(args.out)))
     return 0
 
 
@@ -113,7 +113,7 @@ def _check_size(args, size, cores) -> None:
 
 
 def _is_team(path: str) -> bool:
-    from ..sweep.team import is_team_spec
+    from ..sweep.spec import is_team_spec
 
     try:
         return is_team_spec(Path(path).read_text())

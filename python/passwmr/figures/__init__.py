@@ -3,7 +3,7 @@
 - "fig4", "fig5", "rotating": the (x, y) path with M_1, M_2, their strips, the level set and the
   numbered switching points (Figs. 2-3), and the time series of theta, phi_v, kappa_v and sigma;
   "rotating" adds its comparison with Fig. 5.
-- "fig6": the team of Sec. V (passwmr.team.figures).
+- "fig6": the team of Sec. V (figures/team.py).
 - "cm_bound": the geometry of Fig. 3 and the bound (15) on c_m against delta_m/(alpha delta_o) and psi_o.
 """
 
@@ -33,7 +33,7 @@ def render(name: str, out) -> list[Path]:
 
         return render_cm_bound(out)
     if name == "fig6":
-        from ..team.figures import fig6
+        from .team import fig6
 
         return fig6(out)
     raise ValueError(f"no figure {name!r}; the figures are {', '.join(NAMES)}")

@@ -15,7 +15,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Arc, Circle, Polygon
 
-from .. import cm_bound, presets
+from .. import presets
+from .._bounds import cm_bound
 from . import _style
 
 PSI_O = (math.pi / 12, math.pi / 6, math.pi / 4, math.pi / 3, 5 * math.pi / 12, math.pi / 2)

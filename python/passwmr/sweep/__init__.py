@@ -16,10 +16,13 @@ The modules, for developers:
     spec.py, distributions.py   the spec: parsing, validation, canonical TOML
     sampling.py                 which robot gets which values (a function of (seed, robot id))
     bounds.py                   Theorem 1's hypotheses and claims per robot
-    runner.py, progress.py      chunks, resume, the progress line of the command line
+    engine.py                   the kind-free engine: plan, resume, validation, the writer
+    runner.py                   the robot kind (one row per robot); estimate.py, a sweep's size
+    progress.py                 the progress line of the command line
     distributed.py              the same chunks as Dask tasks (`passwmr sweep --dask`)
-    team.py                     sweeps of teams (a spec with a [team] table, Sec. V)
-    dataset.py                  the files on disk and `load`
+    team_spec.py, team_sampling.py, team.py, team_plots.py
+                                sweeps of teams (a spec with a [team] table, Sec. V): the team kind
+    dataset.py                  the files on disk and reading them back
     summarize.py, plots.py      reading results
 
 Submodules are imported on first use, so `import passwmr` stays light (pyarrow, scipy and
@@ -35,9 +38,9 @@ from pathlib import Path
 
 _LAZY = {
     "Dataset": "dataset",
-    "TeamDataset": "dataset",
+    "TeamDataset": "team",
     "Spec": "spec",
-    "TeamSpec": "team",
+    "TeamSpec": "team_spec",
     "parse": "spec",
     "parse_file": "spec",
 }
@@ -69,9 +72,32 @@ def load(root):
     passwmr.InvalidInputError
         `root` holds no sweep (no sweep.toml), or no chunk has finished yet.
     """
-    from .dataset import load as _load
+    from . import dataset
 
-    return _load(root)
+    kind = _kind_of_dir(Path(root))
+    store = kind.parts(root)
+    return kind.dataset(store.root, *dataset.read(store))
+
+
+def _kind_of_dir(root: Path):
+    """The kind of the sweep in `root` by its sweep.toml (robots if there is none: reading says so)."""
+    from .dataset import SPEC_FILE
+
+    path = root / SPEC_FILE
+    return _kind(path.read_text() if path.is_file() else "")
+
+
+def _kind(text_or_data):
+    """The engine's kind (engine.Kind) of a spec's TOML text or tables: teams if it has a [team] table."""
+    from .spec import is_team_spec
+
+    if is_team_spec(text_or_data):
+        from .team import TEAMS
+
+        return TEAMS
+    from .runner import ROBOTS
+
+    return ROBOTS
 
 
 def from_file(path):
@@ -79,12 +105,10 @@ def from_file(path):
 
     `sweep.name` defaults to the file's stem. Every refusal names its key (docs: "Sweeps").
     """
-    from . import spec, team
+    from . import spec
 
     text, name = spec.read_file(path)
-    if team.is_team_spec(text):
-        return team.parse(text, default_name=name)
-    return spec.parse(text, default_name=name)
+    return _kind(text).parse(text, default_name=name)
 
 
 def from_dict(data: Mapping, *, name: str = "sweep"):
@@ -93,12 +117,8 @@ def from_dict(data: Mapping, *, name: str = "sweep"):
 
     `name` is used when ``data["sweep"]`` has no name.
     """
-    from . import spec, team
-
     data = {k: dict(v) if isinstance(v, Mapping) else v for k, v in data.items()}
-    if team.is_team_spec(data):
-        return team.parse(data, default_name=name)
-    return spec.parse(data, default_name=name)
+    return _kind(data).parse(data, default_name=name)
 
 
 def run(spec_or_path, out, *, progress: bool = True, threads: int | None = None, dask=None,
@@ -133,28 +153,35 @@ def run(spec_or_path, out, *, progress: bool = True, threads: int | None = None,
         The same object as ``passwmr.load(out)``.
     """
     from ..errors import InvalidInputError
-    from . import team
+    from . import engine
+    from .team_spec import TeamSpec
 
     parsed = _spec(spec_or_path)
-    if isinstance(parsed, team.TeamSpec):
-        if dask is not None:
-            raise InvalidInputError(f"dask = {dask!r}: team sweeps run on this machine only; pass dask=None")
-        _run_teams(parsed, out, chunk=64 if chunk is None else chunk, threads=threads, progress=progress)
-    elif dask is not None:
+    kind = _kind({"team": {}} if isinstance(parsed, TeamSpec) else {})
+    if dask is not None and isinstance(parsed, TeamSpec):
+        raise InvalidInputError(f"dask = {dask!r}: team sweeps run on this machine only; pass dask=None")
+    if dask is not None:
         from . import distributed
 
         distributed.run(parsed, out, dask, chunk=1024 if chunk is None else chunk,
                         threads=1 if threads is None else threads, progress=progress)  # fmt: skip
-    else:
-        _run_robots(parsed, out, chunk=1024 if chunk is None else chunk, threads=threads, progress=progress)
+        return load(out)
+    with engine.plan(kind, parsed, out, chunk=chunk, threads=threads) as ready:
+        bar = _bar(ready.total, ready.done, parsed.name) if progress else None
+        design = kind.design(parsed)
+        chunks = (
+            (a, b, *engine.simulate_chunk(kind, parsed, a, b, design, threads=threads)) for a, b in ready.todo
+        )
+        engine.write(ready, chunks, progress=False, bar=bar)
     return load(out)
 
 
 def _spec(value):
     from ..errors import InvalidInputError
-    from . import spec, team
+    from .spec import Spec
+    from .team_spec import TeamSpec
 
-    if isinstance(value, spec.Spec | team.TeamSpec):
+    if isinstance(value, Spec | TeamSpec):
         return value
     if isinstance(value, str | Path):
         return from_file(value)
@@ -169,46 +196,6 @@ def _bar(total: int, done: int, label: str):
     from tqdm.auto import tqdm
 
     return tqdm(total=total, initial=done, desc=label, unit="robot", file=sys.stderr)
-
-
-def _run_robots(spec, out, *, chunk: int, threads: int | None, progress: bool) -> None:
-    """runner.run with a tqdm bar: the same plan, chunks and writer."""
-    from . import runner, sampling
-
-    ready = runner.plan(spec, out, chunk=chunk, threads=threads)
-    design = sampling.Design(spec)
-    chunks = ((a, b, *runner.simulate_chunk(spec, a, b, design, threads=threads)) for a, b in ready.todo)
-    if not progress:
-        runner.write(ready, chunks, progress=False)
-        return
-    with _bar(spec.n_robots, ready.done, spec.name) as bar:
-        runner.write(ready, _counted(chunks, bar), progress=False)
-
-
-def _counted(chunks, bar):
-    for item in chunks:
-        yield item
-        bar.update(item[1] - item[0])
-
-
-def _run_teams(spec, out, *, chunk: int, threads: int | None, progress: bool) -> None:
-    """team.run with a tqdm bar counting robots: the same plan, chunks and writer."""
-    from . import sampling, team
-
-    ready = team.plan(spec, out, chunk=chunk, threads=threads)
-    design = sampling.Design(spec.design)
-    total = int(ready.sizes.sum())
-    done = total - sum(ready.robots(a, b) for a, b in ready.todo)
-    bar = _bar(total, done, spec.name) if progress else None
-    try:
-        for a, b in ready.todo:
-            frame, switches = team.simulate_chunk(spec, a, b, design, threads=threads)
-            ready.store.write(a, b, frame, switches, ready.meta)
-            if bar is not None:
-                bar.update(ready.robots(a, b))
-    finally:
-        if bar is not None:
-            bar.close()
 
 
 def _constructors(cls):

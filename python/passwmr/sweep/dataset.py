@@ -24,7 +24,7 @@ touches only the names it writes (`part-<12 digits>-<12 digits>.parquet`, their 
 temporaries, sweep.toml, the lock); any other file in DIR is left alone.
 
 A team sweep (team.py; its sweep.toml has a [team] table) has the same layout with teams/ in place
-of robots/ (one row per team), written by the same code (`TeamStore`); `load` reads either kind.
+of robots/ (one row per team), written by the same code (team.TeamStore); `read` reads either kind.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ import pyarrow.parquet as pq
 
 from ..errors import DamagedFileError, InvalidInputError, PasswmrError, SweepLockedError
 from . import sampling
-from .spec import Spec, parse
+from .spec import Spec, is_team_spec, parse
 
 SPEC_FILE = "sweep.toml"
 LOCK_FILE = ".passwmr.lock"
@@ -156,7 +156,7 @@ class Store:
                 )
             return None
         text = _read_text(path)
-        if _is_team(text):
+        if is_team_spec(text):
             raise InvalidInputError(f"{self.root} holds a team sweep; use another --out or remove it")
         return _parse_stored(path, text, parse), _run_table(text)
 
@@ -274,30 +274,6 @@ class Store:
         _write_parquet(self.robots_dir / name, robots, {**meta, PART_KEY: _json(info)})
 
 
-class TeamStore(Store):
-    """The files of a team sweep: the parts of teams/ play the role of robots/ (a chunk is finished
-    exactly when its teams part exists), and sweep.toml holds a team spec."""
-
-    noun, id_column = "teams", "team"
-
-    def __init__(self, root: str | Path):
-        super().__init__(root)
-        self.robots_dir = self.root / "teams"
-
-    def read_spec(self):
-        path = self.root / SPEC_FILE
-        if not path.exists() or self.root.is_file():
-            return super().read_spec()  # None, or the refusal of a non-empty directory or a file
-        text = _read_text(path)
-        if not _is_team(text):
-            raise InvalidInputError(
-                f"{self.root} holds a sweep of single robots; use another --out or remove it"
-            )
-        from .team import parse as parse_team
-
-        return _parse_stored(path, text, parse_team), _run_table(text)
-
-
 def _read_text(path: Path) -> str:
     try:
         return path.read_text(encoding="utf-8")
@@ -310,12 +286,6 @@ def _parse_stored(path: Path, text: str, parser):
         return parser(text)
     except InvalidInputError as exc:
         raise DamagedFileError(f"{path}: not a spec passwmr can read ({exc})") from None
-
-
-def _is_team(text: str) -> bool:
-    from .team import is_team_spec
-
-    return is_team_spec(text)
 
 
 def metadata(spec: Spec, run: dict) -> dict[bytes, bytes]:
@@ -445,58 +415,6 @@ class Dataset:
         return _repr_html(self, "robots", self.robots, self.spec.n_robots, self.spec.arm_name)
 
 
-@dataclass(frozen=True)
-class TeamDataset:
-    """A team sweep read back: `teams` (one row per team, by team id), `switches`, and the `spec`."""
-
-    root: Path
-    spec: object  # a team.TeamSpec
-    run: dict
-    teams: pd.DataFrame
-    switches: pd.DataFrame
-
-    @property
-    def complete(self) -> bool:
-        return len(self.teams) == self.spec.n_teams
-
-    def inputs(self, team: int) -> tuple[dict, dict]:
-        """The `simulate_team` input (the long table) of one team and its settings, from the spec."""
-        from .team import members, teams
-
-        where, cols = teams(self.spec, team, team + 1)
-        graph, supervisor, decouple = self.spec.arms[int(where.arm[0])]
-        settings = {
-            "graph": graph,
-            "dt": self.spec.dt,
-            "t_end": float(self.spec.t_end_of(cols["size"][0])),
-            "supervisor": supervisor,
-            "decouple": decouple,
-        }
-        return members(self.spec, where, cols), settings
-
-    def rerun(self, team: int, *, log_switches: int | None = None, record_every: int | None = None):
-        """Simulate one team of the sweep again, e.g. to look at a violation `summarize` names;
-        `log_switches=None` logs every switch (as many as the sweep counted)."""
-        from ..team import simulate_team
-
-        team = int(team)
-        robots, settings = self.inputs(team)
-        if log_switches is None:
-            log_switches = _switch_count(self.teams, "team", team, settings["t_end"] / settings["dt"])
-        return simulate_team(robots, **settings, log_switches=log_switches, record_every=record_every)
-
-    def __repr__(self) -> str:
-        return _repr(self, "teams", self.teams, self.spec.n_teams, self._arm_name)
-
-    def _repr_html_(self) -> str:
-        return _repr_html(self, "teams", self.teams, self.spec.n_teams, self._arm_name)
-
-    def _arm_name(self, arm: int) -> str:
-        from .team import arm_name
-
-        return arm_name(self.spec, arm)
-
-
 def _switch_count(frame: pd.DataFrame, column: str, key: int, steps: float) -> int:
     """The switch count the sweep stored for one robot (or team): what a rerun must log to keep
     them all; every step's worth when that row is not in the dataset yet."""
@@ -568,15 +486,13 @@ def _repr_html(data, noun: str, frame: pd.DataFrame, total: int, arm_name) -> st
     )
 
 
-def load(root: str | Path) -> Dataset | TeamDataset:
-    """Read the sweep in directory `root` (finished chunks only, if it is still running); a team
-    sweep gives a TeamDataset. A part that cannot be read (or its switches part missing) raises
-    DamagedFileError naming the file."""
-    path = Path(root) / SPEC_FILE
+def read(store: Store) -> tuple:
+    """The spec, the run table, and the two tables of the finished chunks of `store` (of any kind:
+    sweep/__init__.py's `load` picks the store and the dataset class). A part that cannot be read
+    (or its switches part missing) raises DamagedFileError naming the file."""
+    path = store.root / SPEC_FILE
     if not path.is_file():
-        raise InvalidInputError(f"{Path(root)}: no {SPEC_FILE}; not a sweep directory")
-    team = _is_team(_read_text(path))
-    store = TeamStore(root) if team else Store(root)
+        raise InvalidInputError(f"{store.root}: no {SPEC_FILE}; not a sweep directory")
     spec, run = store.read_spec()
     parts = store.finished()
     if not parts:
@@ -591,9 +507,7 @@ def load(root: str | Path) -> Dataset | TeamDataset:
             f"{store.robots_dir}: a {key} appears twice (overlapping parts); run the sweep's command again"
             " to move the extra parts to damaged/"
         )
-    if team:
-        return TeamDataset(store.root, spec, run, main, switches)
-    return Dataset(store.root, spec, run, main, switches)
+    return spec, run, main, switches
 
 
 def _read(folder: Path, parts: list[tuple[int, int]], key: str | None) -> pd.DataFrame:

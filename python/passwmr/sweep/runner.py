@@ -1,317 +1,129 @@
-"""Run a sweep in chunks into a directory, resumably.
+"""Sweeps of single robots: the robot kind of the sweep engine (`ROBOTS`, engine.py's protocol).
 
-`run(spec, out)`:
-1. refuses a directory that holds a different sweep, naming every key that differs (or a
-   version of passwmr, numpy or scipy that differs, since those could change the numbers);
-2. validates the whole design through the Rust core for one step, so that a value the core would
-   refuse (a gain <= 0, sigma0 = 3, a bound (15) <= 0 under the theorem supervisor, ...) stops
-   the sweep before anything runs, with the spec key named;
-3. runs the chunks not yet finished, each written as one robots part and one switches part.
-
-`plan` does steps 1 and 2 and lists the chunks left; `write` writes computed chunks with the
-progress line. `run` computes the chunks here; distributed.py computes them on a Dask cluster and
-hands them to the same `write`, so the two make the same dataset.
-
-A chunk's numbers depend only on the spec and the robot ids (sampling.py), and each robot is
-integrated alone by the core, so the dataset is the same for any chunk size, thread count, or
-number of interruptions.
+A chunk of robots is one call of `simulate` per arm (supervisor x decouple x controller); its rows
+are the robots' ids, their polar start, the summary and the bound columns (bounds.py). `plan`,
+`write` and `run` are the engine's, for robots: the dataset does not depend on the chunk size,
+the thread count or interruptions.
 """
 
 from __future__ import annotations
 
-import datetime as _dt
-import io
 import math
-import sys
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
-import scipy
 
-from .._core import __version__
-from .._simulate import MAX_THREADS, integer, simulate, size
+from .._simulate import simulate
 from ..errors import InvalidInputError, compact_numbers, value_text
-from . import sampling
-from .bounds import bound_columns
-from .dataset import Lock, Store, metadata, schemas
-from .progress import Progress
-from .spec import POSITION, Spec, differences
+from . import engine, sampling
+from .bounds import CLAIMS, bound_columns
+from .dataset import Dataset, Store
+from .engine import Call, Plan, report_moved, versions
+from .estimate import CALIBRATION_STEPS, Size, size_of
+from .spec import POSITION, Spec
+from .spec import parse as parse_spec
+
+__all__ = [
+    "CALIBRATION_STEPS", "ID_COLUMNS", "ROBOTS", "Plan", "Size", "estimate", "plan", "report_moved", "run",
+    "simulate_chunk", "validate", "versions", "write",
+]  # fmt: skip
 
 ID_COLUMNS = (
     "robot", "sample", "draw", "grid_point", "replicate", "arm", "supervisor", "decouple", "controller",
 )  # fmt: skip
-_VALIDATE_CHUNK = 1 << 16
-_MAX_CHUNK = 1 << 24  # robots per part
 
 
-def versions() -> dict[str, str]:
-    """What could change the numbers of a chunk, recorded in the run metadata."""
-    return {"passwmr": __version__, "numpy": np.__version__, "scipy": scipy.__version__}
+class Robots:
+    """The robot kind: one row per robot, parts in DIR/robots/."""
 
+    noun, id_column, chunk, block = "robots", "robot", 1024, 1 << 16
+    claims = tuple(CLAIMS)
+    dataset = Dataset
 
-@dataclass(frozen=True)
-class Plan:
-    """A sweep directory made ready: the spec checked against it, and the chunks still to run.
+    @staticmethod
+    def parse(text, *, default_name: str = "sweep") -> Spec:
+        return parse_spec(text, default_name=default_name)
 
-    It holds the directory's lock (dataset.Lock) until closed: use it as a context manager."""
+    def count(self, spec: Spec) -> int:
+        return spec.n_robots
 
-    spec: Spec
-    store: Store
-    run: dict  # the [run] table of sweep.toml: versions, seed, start
-    meta: dict[bytes, bytes]  # the key-value metadata of every part
-    todo: list[tuple[int, int]]
-    lock: Lock | None = None
-    moved: tuple[str, ...] = ()  # parts found damaged and moved to DIR/damaged/, one line each
+    def ids(self, spec: Spec, start: int, stop: int) -> sampling.Ids:
+        return sampling.ids(spec, start, stop)
 
-    @property
-    def done(self) -> int:
-        """Robots finished by earlier runs."""
-        return self.spec.n_robots - sum(b - a for a, b in self.todo)
+    def design(self, spec: Spec) -> sampling.Design:
+        return sampling.Design(spec)
 
-    def close(self) -> None:
-        if self.lock is not None:
-            self.lock.release()
+    def one_step(self, spec: Spec) -> Spec:
+        return replace(spec, t_end=spec.dt)
 
-    def __enter__(self):
-        return self
+    def parts(self, root) -> Store:
+        return Store(root)
 
-    def __exit__(self, *exc):
-        self.close()
+    def robots(self, spec: Spec) -> None:
+        return None
 
-
-def plan(spec: Spec, out, *, chunk: int = 1024, threads: int | None = None) -> Plan:
-    """Steps 1 and 2 of the module docstring, then the chunks not yet finished, in robot order;
-    the plan holds the directory's lock until closed."""
-    chunk = integer("chunk", chunk, 1, _MAX_CHUNK)
-    store = Store(out)
-    probe = replace(spec, t_end=spec.dt)  # one step of robot 0: the schema of every part
-    ready = prepare(
-        spec, store, spec.n_robots, chunk, lambda: validate(spec, threads=threads),
-        lambda: schemas(*simulate_chunk(probe, 0, 1, threads=threads)),
-    )  # fmt: skip
-    return Plan(spec, store, *ready)
-
-
-def prepare(spec, store, total: int, chunk: int, check, probe) -> tuple:
-    """What every plan does, for robots or teams, under the directory's lock: refuse a store
-    holding another sweep, `check()` the whole design, record the spec, verify the parts there
-    (moving damaged ones aside; `probe()` gives the schemas of the two tables), and list the
-    unfinished chunks of `total` items. Returns (run, meta, todo, lock, moved)."""
-    stored = store.read_spec()  # a file or a foreign directory refused before the lock is made in it
-    if stored is not None:
-        _refuse_other(store, spec, *stored)
-    check()  # depends on the spec only: nothing is created for a spec the core refuses
-    created = not store.root.exists()
-    lock = store.lock().acquire()
-    try:
-        stored = store.read_spec()  # again, under the lock: another run may have begun meanwhile
-        if stored is not None:
-            _refuse_other(store, spec, *stored)
-        run_meta = stored[1] if stored else {**versions(), "seed": spec.seed, "started": _now()}
-        meta = metadata(spec, run_meta)
-        store.initialize(spec, run_meta)
-        store.clean()
-        moved = store.repair(total, meta, probe() if store.finished() else None)
-        gaps = _gaps(store.finished(), total)
-    except BaseException:
-        lock.release()
-        if created:
-            try:
-                store.root.rmdir()  # only if it holds nothing: ours, made a moment ago
-            except OSError:
-                pass
-        raise
-    todo = [(a, min(a + chunk, stop)) for start, stop in gaps for a in range(start, stop, chunk)]
-    return run_meta, meta, todo, lock, tuple(moved)
-
-
-def write(
-    plan: Plan, chunks: Iterable[tuple[int, int, pd.DataFrame, pd.DataFrame]], *, progress=True, stream=None
-) -> Store:
-    """Write each (start, stop, robots, switches) as it comes, with the progress line; the one writer of
-    a sweep, whichever way its chunks were computed."""
-    spec = plan.spec
-    report_moved(plan.moved, stream)
-    bar = Progress(spec.n_robots, plan.done, label=spec.name, stream=stream) if progress else None
-    for a, b, robots, switches in chunks:
-        plan.store.write(a, b, robots, switches, plan.meta)
-        if bar:
-            bar.update(b - a)
-    if bar:
-        bar.close()
-    return plan.store
-
-
-def report_moved(moved, stream=None) -> None:
-    """Say which parts a resume moved to DIR/damaged/ (their chunks run again)."""
-    for line in moved:
-        print(f"note: moved aside, its chunk runs again: {line}", file=stream or sys.stderr)
-
-
-def run(
-    spec: Spec,
-    out,
-    *,
-    chunk: int = 1024,
-    threads: int | None = None,
-    progress: bool | None = True,
-    stream=None,
-) -> Store:
-    """Run (or finish) `spec` into directory `out`; returns the Store of the finished sweep."""
-    threads = None if threads is None else integer("threads", threads, 1, MAX_THREADS)
-    with plan(spec, out, chunk=chunk, threads=threads) as ready:
-        design = sampling.Design(spec)
-        chunks = ((a, b, *simulate_chunk(spec, a, b, design, threads=threads)) for a, b in ready.todo)
-        return write(ready, chunks, progress=progress, stream=stream)
-
-
-@dataclass(frozen=True)
-class Size:
-    """What a sweep will take, from its spec and a short calibration run (`estimate`)."""
-
-    robots: int
-    robot_steps: int
-    seconds_per_core: float  # the calibration's robot-steps/s on one core, over robot_steps
-    disk: float  # bytes of the dataset
-    calibration: str  # how it was measured
-
-    def describe(self, cores: int | None) -> str:
-        time = (
-            f"{_clock(self.seconds_per_core / cores)} on {cores} cores"
-            if cores
-            else f"{_clock(self.seconds_per_core)} of one core"
-        )
-        return (
-            f"size: {self.robots:,} robots, {self.robot_steps:.3g} robot-steps; estimated"
-            f" {size(self.disk)} on disk and {time} ({self.calibration})"
-        )
-
-
-CALIBRATION_STEPS = 2_000_000  # robot-steps of the calibration run: a few tenths of a second
-
-
-def estimate(spec: Spec, chunk: int = 1024) -> Size:
-    """The sweep's size, and its disk and time from running its first robots for a short while
-    (up to CALIBRATION_STEPS robot-steps on one thread, written to parquet in memory)."""
-    n_steps = math.floor(spec.t_end / spec.dt + 0.5)
-    k = min(16, spec.n_robots)
-    steps = max(1, min(n_steps, CALIBRATION_STEPS // k))
-    short = replace(spec, t_end=steps * spec.dt)
-    validate(spec, threads=1, stop=k)  # a refusal of these robots named by its spec key
-    simulate_chunk(replace(spec, t_end=spec.dt), 0, 1, threads=1)  # the first call's costs apart
-    start = time.perf_counter()
-    robots, switches = simulate_chunk(short, 0, k, threads=1)
-    seconds = time.perf_counter() - start
-    return _size(spec.n_robots, spec.n_robots * n_steps, k * steps, seconds, robots, switches,
-                 n_steps / steps, spec.log_switches, k, chunk)  # fmt: skip
-
-
-def _size(n, robot_steps, ran, seconds, robots, switches, scale, log_switches, k, chunk) -> Size:
-    """A Size from a calibration that ran `ran` robot-steps of `k` items in `seconds`; the switch
-    log of the whole run is taken as the calibration's, `scale` times longer, capped by log_switches."""
-
-    def parquet_bytes(frame):
-        sink = io.BytesIO()
-        pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), sink, compression="zstd")
-        return sink.tell()
-
-    def marginal(frame):  # bytes per row past a part's fixed cost (footer, schema, spec)
-        if len(frame) < 2:
-            return parquet_bytes(frame) / max(len(frame), 1), 0.0
-        half = len(frame) // 2
-        whole, first = parquet_bytes(frame), parquet_bytes(frame.iloc[:half])
-        per_row = max(whole - first, 0) / (len(frame) - half)
-        return per_row, max(whole - per_row * len(frame), 0.0)
-
-    per_item, fixed = marginal(robots)
-    per_switch, fixed_switch = marginal(switches) if len(switches) else (40.0, 0.0)
-    rows = min(log_switches, len(switches) / k * scale)
-    parts = -(-n // chunk)
-    rate = ran / max(seconds, 1e-9)
-    return Size(
-        n, int(robot_steps), robot_steps / rate,
-        n * (per_item + rows * per_switch) + parts * (fixed + fixed_switch),
-        f"calibrated on {k} for {int(ran):,} robot-steps: {rate / 1e6:.3g} M robot-steps/s on one core",
-    )  # fmt: skip
-
-
-def _clock(seconds: float) -> str:
-    if seconds >= 86400 * 365:
-        return f"{seconds / (86400 * 365):.3g} years"
-    if seconds >= 86400:
-        return f"{seconds / 86400:.3g} days"
-    seconds = round(seconds)
-    return f"{seconds // 3600}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
-
-
-def simulate_chunk(
-    spec: Spec, start: int, stop: int, design: sampling.Design | None = None, *, threads: int | None = None
-) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The robots and switches tables of robots start..stop-1 (each arm one call to simulate)."""
-    where, cols = sampling.robots(spec, start, stop, design)
-    robot_frames, switch_frames = [], []
-    for arm, setting in enumerate(spec.arm_settings):
-        mask = where.arm == arm
-        if not mask.any():
-            continue
-        result = simulate(
-            sampling.simulate_inputs(cols, mask), **spec.settings(arm), log_switches=spec.log_switches,
-            threads=threads,
-        )  # fmt: skip
-        summary = result.summary
-        n = len(summary)
-        head = {
-            "robot": where.robot[mask], "sample": where.sample[mask], "draw": where.draw[mask],
-            "grid_point": where.grid_point[mask], "replicate": where.replicate[mask], "arm": where.arm[mask],
-            "supervisor": np.full(n, setting.supervisor, dtype=object),
-            "decouple": np.full(n, setting.decouple),
-            "controller": np.full(n, setting.controller, dtype=object),
-        }  # fmt: skip
-        polar = {k: cols[k][mask] for k in POSITION if k in cols}
-        bounds = bound_columns(
-            summary, head["decouple"], spec.factor, spec.theta_tol,
-            polar=setting.controller == "polar", world=spec.world is not None,
-        )  # fmt: skip
-        frame = pd.concat(
-            [pd.DataFrame(head), pd.DataFrame(polar, index=summary.index), summary, pd.DataFrame(bounds)],
-            axis=1,
-        )
-        frame["supervisor"] = frame["supervisor"].astype("str")
-        frame["controller"] = frame["controller"].astype("str")
-        robot_frames.append(frame)
-        switches = result.switches.copy()
-        switches["robot"] = where.robot[mask][switches["robot"].to_numpy()]
-        switch_frames.append(switches)
-    robots = pd.concat(robot_frames, ignore_index=True).sort_values("robot", kind="stable", ignore_index=True)
-    switches = pd.concat(switch_frames, ignore_index=True).sort_values(
-        ["robot", "i"], kind="stable", ignore_index=True
-    )
-    return robots, switches
-
-
-def validate(spec: Spec, *, threads: int | None = None, stop: int | None = None) -> None:
-    """Run every robot of the design (or robots 0..stop-1) through the core for one step; name
-    the spec key of a refusal."""
-    design = sampling.Design(spec)
-    stop = spec.n_robots if stop is None else stop
-    for start in range(0, stop, _VALIDATE_CHUNK):
-        where, cols = sampling.robots(spec, start, min(start + _VALIDATE_CHUNK, stop), design)
+    def calls(
+        self, spec: Spec, start: int, stop: int, design: sampling.Design, *, probe: bool
+    ) -> Iterable[Call]:
+        """One call of `simulate` per arm present among robots start..stop-1."""
+        where, cols = sampling.robots(spec, start, stop, design)
         for arm, setting in enumerate(spec.arm_settings):
             mask = where.arm == arm
-            if not mask.any():
-                continue
-            try:
-                simulate(
-                    sampling.simulate_inputs(cols, mask), **{**spec.settings(arm), "t_end": spec.dt},
-                    log_switches=0, threads=threads,
-                )  # fmt: skip
-            except InvalidInputError as exc:
-                raise _named(spec, exc, where, mask, setting.supervisor) from None
+            if mask.any():
+                yield _arm_call(spec, where, cols, mask, arm, setting, probe)
+
+
+ROBOTS = Robots()
+
+
+def _arm_call(spec: Spec, where: sampling.Ids, cols: dict, mask, arm: int, setting, probe: bool) -> Call:
+    settings = spec.settings(arm)
+    if probe:
+        settings = {**settings, "t_end": spec.dt}
+
+    def run(threads):
+        return simulate(
+            sampling.simulate_inputs(cols, mask), **settings, log_switches=0 if probe else spec.log_switches,
+            threads=threads,
+        )  # fmt: skip
+
+    return Call(
+        run,
+        lambda result: _rows(spec, where, cols, mask, setting, result),
+        lambda exc: _named(spec, exc, where, mask, setting.supervisor),
+    )
+
+
+def _rows(
+    spec: Spec, where: sampling.Ids, cols: dict, mask, setting, result
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The robots rows of one arm's result (ids, polar start, summary, bound columns) and its switches."""
+    summary = result.summary
+    n = len(summary)
+    head = {
+        "robot": where.robot[mask], "sample": where.sample[mask], "draw": where.draw[mask],
+        "grid_point": where.grid_point[mask], "replicate": where.replicate[mask], "arm": where.arm[mask],
+        "supervisor": np.full(n, setting.supervisor, dtype=object),
+        "decouple": np.full(n, setting.decouple),
+        "controller": np.full(n, setting.controller, dtype=object),
+    }  # fmt: skip
+    polar = {k: cols[k][mask] for k in POSITION if k in cols}
+    bounds = bound_columns(
+        summary, head["decouple"], spec.factor, spec.theta_tol,
+        polar=setting.controller == "polar", world=spec.world is not None,
+    )  # fmt: skip
+    frame = pd.concat(
+        [pd.DataFrame(head), pd.DataFrame(polar, index=summary.index), summary, pd.DataFrame(bounds)],
+        axis=1,
+    )
+    frame["supervisor"] = frame["supervisor"].astype("str")
+    frame["controller"] = frame["controller"].astype("str")
+    switches = result.switches.copy()
+    switches["robot"] = where.robot[mask][switches["robot"].to_numpy()]
+    return frame, switches
 
 
 def _named(
@@ -352,30 +164,47 @@ def _named(
     return InvalidInputError(f"{key}: {at}: {message}", **what)
 
 
-def _refuse_other(store: Store, spec: Spec, stored: Spec, run: dict) -> None:
-    diffs = differences(stored.canonical(), spec.canonical())
-    diffs += [
-        f"run.{k} = {run.get(k, '(absent)')!r} there, {v!r} here"
-        for k, v in versions().items()
-        if run.get(k) != v
-    ]
-    if diffs:
-        raise InvalidInputError(
-            f"{store.root} holds a different sweep; use another --out or remove it. Differences: "
-            + "; ".join(diffs)
-        )
+def simulate_chunk(
+    spec: Spec, start: int, stop: int, design: sampling.Design | None = None, *, threads: int | None = None
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The robots and switches tables of robots start..stop-1 (each arm one call to simulate)."""
+    return engine.simulate_chunk(ROBOTS, spec, start, stop, design, threads=threads)
 
 
-def _gaps(finished: list[tuple[int, int]], total: int) -> list[tuple[int, int]]:
-    gaps, at = [], 0
-    for a, b in sorted(finished):
-        if a > at:
-            gaps.append((at, a))
-        at = max(at, b)
-    if at < total:
-        gaps.append((at, total))
-    return gaps
+def validate(spec: Spec, *, threads: int | None = None, stop: int | None = None) -> None:
+    """Run every robot of the design (or robots 0..stop-1) through the core for one step; name
+    the spec key of a refusal."""
+    engine.validate(ROBOTS, spec, threads=threads, stop=stop)
 
 
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+def plan(spec: Spec, out, *, chunk: int = 1024, threads: int | None = None) -> Plan:
+    """engine.plan for robots: the directory checked and locked, the chunks left."""
+    return engine.plan(ROBOTS, spec, out, chunk=chunk, threads=threads)
+
+
+def write(plan: Plan, chunks, *, progress=True, stream=None) -> Store:
+    """engine.write: write each (start, stop, robots, switches) as it comes, with the progress line."""
+    return engine.write(plan, chunks, progress=progress, stream=stream)
+
+
+def run(
+    spec: Spec, out, *, chunk: int = 1024, threads: int | None = None, progress=True, stream=None
+) -> Store:
+    """Run (or finish) `spec` into directory `out`; returns the Store of the finished sweep."""
+    return engine.run(ROBOTS, spec, out, chunk=chunk, threads=threads, progress=progress, stream=stream)
+
+
+def estimate(spec: Spec, chunk: int = 1024) -> Size:
+    """The sweep's size, and its disk and time from running its first robots for a short while
+    (up to CALIBRATION_STEPS robot-steps on one thread, written to parquet in memory)."""
+    n_steps = math.floor(spec.t_end / spec.dt + 0.5)
+    k = min(16, spec.n_robots)
+    steps = max(1, min(n_steps, CALIBRATION_STEPS // k))
+    short = replace(spec, t_end=steps * spec.dt)
+    validate(spec, threads=1, stop=k)  # a refusal of these robots named by its spec key
+    simulate_chunk(replace(spec, t_end=spec.dt), 0, 1, threads=1)  # the first call's costs apart
+    start = time.perf_counter()
+    robots, switches = simulate_chunk(short, 0, k, threads=1)
+    seconds = time.perf_counter() - start
+    return size_of(spec.n_robots, spec.n_robots * n_steps, k * steps, seconds, robots, switches,
+                   n_steps / steps, spec.log_switches, k, chunk)  # fmt: skip

@@ -268,6 +268,16 @@ def read_file(path: str | Path) -> tuple[str, str]:
         raise InvalidInputError(f"{path}: cannot read the spec ({exc.strerror})") from None
 
 
+def is_team_spec(text: str | dict) -> bool:
+    """Whether TOML text (or parsed data) is a team spec (team_spec.py): it has a [team] table."""
+    if isinstance(text, dict):
+        return "team" in text
+    try:
+        return "team" in tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
+        return False  # let the parser say what is wrong
+
+
 def parse_file(path: str | Path) -> Spec:
     """Read and validate a spec file; `sweep.name` defaults to the file's stem."""
     text, name = read_file(path)

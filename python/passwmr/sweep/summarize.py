@@ -18,7 +18,8 @@ import pandas as pd
 
 from . import check_dt
 from .bounds import CLAIMS
-from .dataset import Dataset, TeamDataset
+from .dataset import Dataset
+from .team import TeamDataset
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 SATURATED = 0.9  # n_switch at >= 90 % of the most switches the dwell allows in t_end

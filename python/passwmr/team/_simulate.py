@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _core
+from .._core import simulate_team as _core_simulate_team
 from .._simulate import _STATE_BYTES, _SUMMARY_BYTES, check_output, core_errors, settings
 from ._columns import to_team_columns
 from ._result import TeamResult, build
@@ -46,7 +46,7 @@ def simulate_team(
         args["dt"], summary=_SUMMARY_BYTES + rows / teams * _STATE_BYTES, states=rows,
     )  # fmt: skip
     with core_errors():
-        summary, members, switches, trajectory, team_trajectory = _core.simulate_team(
+        summary, members, switches, trajectory, team_trajectory = _core_simulate_team(
             columns, str(graph), args["dt"], args["t_end"], str(supervisor), args["decouple"],
             args["log_switches"], args["record_every"], args["threads"],
         )  # fmt: skip

@@ -14,8 +14,8 @@ from functools import cache
 
 import numpy as np
 
-from .. import _core
 from .. import reference as single
+from .._core import validate_team as _core_validate_team
 from ._columns import ROBOT_COLUMNS, TEAM_LEVEL, to_team_columns
 from ._result import build
 
@@ -159,7 +159,7 @@ def simulate_team(robots, *, graph="chain", dt=1e-3, t_end=30.0, supervisor="the
                   log_switches=64, record_every=None, threads=None):  # fmt: skip
     """Reference twin of `passwmr.team.simulate_team` (threads is accepted and ignored)."""
     columns = to_team_columns(robots)
-    _core.validate_team(columns, graph, dt, t_end, supervisor, log_switches, record_every, threads)
+    _core_validate_team(columns, graph, dt, t_end, supervisor, log_switches, record_every, threads)
     return _run(columns, graph=graph, dt=dt, t_end=t_end, supervisor=supervisor, decouple=decouple,
                 log_switches=log_switches, record_every=record_every)  # fmt: skip
 

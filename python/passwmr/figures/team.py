@@ -11,10 +11,10 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import ConnectionPatch, Rectangle
 
-from ..figures._style import ENTER, LEVEL, SWITCH, style
-from . import presets
-from ._result import TeamResult
-from ._simulate import simulate_team
+from ..team import presets
+from ..team._result import TeamResult
+from ..team._simulate import simulate_team
+from ._style import ENTER, LEVEL, SWITCH, style
 
 __all__ = ["fig6", "paths_figure", "series_figure"]
 
