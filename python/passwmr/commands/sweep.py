@@ -21,7 +21,10 @@ def register(subparsers) -> None:
     p.add_argument("spec", help="the sweep specification (TOML), e.g. sweeps/default.toml")
     p.add_argument("--out", required=True, metavar="DIR", help="the dataset directory")
     p.add_argument(
-        "--chunk", type=int, default=None, help="robots per chunk (default 1024); teams for a team sweep (64)"
+        "--chunk",
+        type=int,
+        default=None,
+        help="robots per chunk (default: ~6.7e7 robot-steps, 1024 to 65536); teams for a team sweep (64)",
     )
     p.add_argument(
         "--threads",
@@ -128,7 +131,7 @@ def _run_robots(args) -> None:
     print(f"{parsed.name}: {sampling.describe(parsed)} -> {args.out}", file=sys.stderr)
     for note in parsed.notes():
         print(f"note: {note}", file=sys.stderr)
-    chunk, threads = _numbers(args, 1024)
+    chunk, threads = _numbers(args, 1024 if args.dask is not None else runner.default_chunk(parsed))
     cores = (threads or os.cpu_count()) if args.dask is None else None
     _check_size(args, runner.estimate(parsed, chunk), cores)
     if args.dask is None:

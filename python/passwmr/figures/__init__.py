@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import _style  # noqa: F401  (selects the Agg backend before anything imports pyplot)
-
+# Each figure module imports _style (the Agg backend) itself: the command line lists NAMES
+# without loading matplotlib.
 NAMES = ("fig4", "fig5", "rotating", "cm_bound", "fig6")
 
 

@@ -144,8 +144,9 @@ def run(spec_or_path, out, *, progress: bool = True, threads: int | None = None,
         scheduler address, a scheduler file, or a Client (needs ``pip install "passwmr[dask]"``;
         robot sweeps only). The dataset is the same as without.
     chunk : int or None
-        Robots per chunk (default 1024), teams for a team sweep (64): the unit of resume and of
-        writing. The dataset does not depend on it.
+        Robots per chunk (default: about 6.7e7 robot-steps, a power of two from 1024 to 65536
+        robots; 1024 with `dask`), teams for a team sweep (64): the unit of resume and of writing.
+        The dataset does not depend on it.
 
     Returns
     -------

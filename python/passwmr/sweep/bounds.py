@@ -43,6 +43,12 @@ CLAIMS = {
 }
 
 
+_READ = (
+    "k_v", "c_m", "theta", "theta1", "theta2", "d", "delta_o", "delta_m", "phi", "sigma", "ratio_min",
+    "n_switch_inside", "x", "x_d", "y", "y_d",
+)  # fmt: skip
+
+
 def bound_columns(
     summary: pd.DataFrame,
     decouple: np.ndarray,
@@ -54,7 +60,7 @@ def bound_columns(
 ) -> dict:
     """The BOUND_COLUMNS for a summary of `simulate` (with `decouple` per robot); `polar`: the
     robots ran the baseline; `world`: they ran in a sphere world."""
-    s = {k: summary[k].to_numpy() for k in summary.columns}
+    s = {k: summary[k].to_numpy() for k in _READ}  # only these: a column look-up costs ~20 us
     alpha = np.sqrt(2.0 / s["k_v"])
     c_m = s["c_m"]
     with np.errstate(invalid="ignore"):  # a diverged robot's state may be inf or NaN

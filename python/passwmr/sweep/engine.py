@@ -60,12 +60,14 @@ class Kind(Protocol):
     noun: str  # what a row is, plural: the parts' folder ("robots", "teams")
     id_column: str  # the column numbering the rows ("robot", "team")
     claims: tuple[str, ...]  # the boolean columns of Theorem 1's claims per row
-    chunk: int  # items per chunk by default
     block: int  # items per call of the core when validating
     dataset: type  # what a sweep of this kind is read back as (dataset.Dataset, team.TeamDataset)
 
     def parse(self, text: str | dict, *, default_name: str = "sweep") -> Any:
         """The validated spec of TOML text (or its tables as dictionaries)."""
+
+    def chunk(self, spec) -> int:
+        """Items per chunk by default: the unit of resume and of writing."""
 
     def count(self, spec) -> int:
         """How many items the spec has."""
@@ -180,7 +182,7 @@ def plan(kind: Kind, spec, out, *, chunk: int | None = None, threads: int | None
     Under the lock: refuse a store holding another sweep, validate the whole design, record the
     spec, verify the parts there (moving damaged ones aside, against the schemas of one step of
     item 0), and list the unfinished chunks."""
-    chunk = integer("chunk", kind.chunk if chunk is None else chunk, 1, MAX_CHUNK)
+    chunk = integer("chunk", kind.chunk(spec) if chunk is None else chunk, 1, MAX_CHUNK)
     store = kind.parts(out)
     total = kind.count(spec)
     stored = store.read_spec()  # a file or a foreign directory refused before the lock is made in it
@@ -222,19 +224,52 @@ def write(
 ) -> Store:
     """Write each (start, stop, items, switches) as it comes, counting robots on the progress line
     (`bar`: any object with update(n) and close(), e.g. tqdm's); the one writer of a sweep,
-    whichever way its chunks were computed."""
+    whichever way its chunks were computed.
+
+    A chunk is written on a second thread while the next is computed (parquet encoding holds no
+    GIL; the core releases it), one chunk at a time and in order. Whatever stops the loop (Ctrl-C
+    in the core, a refusal, a full disk) first waits for the write in flight, so every chunk
+    computed before it is on disk and the lock is released only after the last write."""
+    from concurrent.futures import ThreadPoolExecutor
+
     report_moved(plan.moved, stream)
     if bar is None and progress:
         bar = Progress(plan.total, plan.done, label=plan.spec.name, stream=stream)
+
+    def put(a, b, items, switches):
+        plan.store.write(a, b, items, switches, plan.meta)
+        if bar is not None:
+            bar.update(plan.robots(a, b))
+
+    pending = None
     try:
-        for a, b, items, switches in chunks:
-            plan.store.write(a, b, items, switches, plan.meta)
-            if bar is not None:
-                bar.update(plan.robots(a, b))
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="passwmr-writer") as writer:
+            try:
+                for chunk in chunks:
+                    if pending is not None:
+                        pending.result()  # the previous write's error stops the sweep here
+                    pending = writer.submit(put, *chunk)
+            except BaseException:
+                if pending is not None:
+                    _settle(pending)
+                raise
+            if pending is not None:
+                pending.result()
     finally:
         if bar is not None:
             bar.close()
     return plan.store
+
+
+def _settle(pending) -> None:
+    """Wait for the write in flight, whatever it raised (the error on its way out is the one
+    reported); a second Ctrl-C does not cut the wait short, which is one chunk's write."""
+    while True:
+        try:
+            pending.exception()
+            return
+        except KeyboardInterrupt:
+            continue
 
 
 def run(kind: Kind, spec, out, *, chunk=None, threads=None, progress=True, stream=None, bar=None) -> Store:

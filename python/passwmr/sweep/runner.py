@@ -39,13 +39,16 @@ ID_COLUMNS = (
 class Robots:
     """The robot kind: one row per robot, parts in DIR/robots/."""
 
-    noun, id_column, chunk, block = "robots", "robot", 1024, 1 << 16
+    noun, id_column, block = "robots", "robot", 1 << 16
     claims = tuple(CLAIMS)
     dataset = Dataset
 
     @staticmethod
     def parse(text, *, default_name: str = "sweep") -> Spec:
         return parse_spec(text, default_name=default_name)
+
+    def chunk(self, spec: Spec) -> int:
+        return default_chunk(spec)
 
     def count(self, spec: Spec) -> int:
         return spec.n_robots
@@ -77,6 +80,22 @@ class Robots:
 
 
 ROBOTS = Robots()
+
+# A chunk's fixed costs (a call of the core per arm, the column look-ups, two parquet files) are
+# ~10 ms: chunks of 1024 robots of 1 s each spent more there than in the core. The default chunk is
+# about CHUNK_STEPS robot-steps (a second or so of the core on two cores), its switch log within
+# CHUNK_BYTES, a power of two from 1024 to 65536 robots.
+CHUNK_STEPS = 1 << 26
+CHUNK_BYTES = 1 << 28
+_ROW_BYTES, _SWITCH_BYTES = 1024, 100  # of a robots row and a switches row, as the chunk builds them
+
+
+def default_chunk(spec: Spec) -> int:
+    """Robots per chunk by default for `spec` (docs: "Sweeps"); the dataset does not depend on it."""
+    steps = max(1, math.floor(spec.t_end / spec.dt + 0.5))
+    switches = min(spec.log_switches, steps)
+    fits = min(CHUNK_STEPS // steps, CHUNK_BYTES // (_ROW_BYTES + _SWITCH_BYTES * switches))
+    return 1 << min(max(fits.bit_length() - 1, 10), 16)
 
 
 def _arm_call(spec: Spec, where: sampling.Ids, cols: dict, mask, arm: int, setting, probe: bool) -> Call:
@@ -177,7 +196,7 @@ def validate(spec: Spec, *, threads: int | None = None, stop: int | None = None)
     engine.validate(ROBOTS, spec, threads=threads, stop=stop)
 
 
-def plan(spec: Spec, out, *, chunk: int = 1024, threads: int | None = None) -> Plan:
+def plan(spec: Spec, out, *, chunk: int | None = None, threads: int | None = None) -> Plan:
     """engine.plan for robots: the directory checked and locked, the chunks left."""
     return engine.plan(ROBOTS, spec, out, chunk=chunk, threads=threads)
 
@@ -188,13 +207,13 @@ def write(plan: Plan, chunks, *, progress=True, stream=None) -> Store:
 
 
 def run(
-    spec: Spec, out, *, chunk: int = 1024, threads: int | None = None, progress=True, stream=None
+    spec: Spec, out, *, chunk: int | None = None, threads: int | None = None, progress=True, stream=None
 ) -> Store:
     """Run (or finish) `spec` into directory `out`; returns the Store of the finished sweep."""
     return engine.run(ROBOTS, spec, out, chunk=chunk, threads=threads, progress=progress, stream=stream)
 
 
-def estimate(spec: Spec, chunk: int = 1024) -> Size:
+def estimate(spec: Spec, chunk: int | None = None) -> Size:
     """The sweep's size, and its disk and time from running its first robots for a short while
     (up to CALIBRATION_STEPS robot-steps on one thread, written to parquet in memory)."""
     n_steps = math.floor(spec.t_end / spec.dt + 0.5)
@@ -206,5 +225,6 @@ def estimate(spec: Spec, chunk: int = 1024) -> Size:
     start = time.perf_counter()
     robots, switches = simulate_chunk(short, 0, k, threads=1)
     seconds = time.perf_counter() - start
+    chunk = default_chunk(spec) if chunk is None else chunk
     return size_of(spec.n_robots, spec.n_robots * n_steps, k * steps, seconds, robots, switches,
                    n_steps / steps, spec.log_switches, k, chunk)  # fmt: skip

@@ -139,13 +139,16 @@ class TeamDataset:
 class Teams:
     """The team kind: one row per team, parts in DIR/teams/; the progress line counts robots."""
 
-    noun, id_column, chunk, block = "teams", "team", 64, _BLOCK
+    noun, id_column, block = "teams", "team", _BLOCK
     claims = CLAIM_COLUMNS
     dataset = TeamDataset
 
     @staticmethod
     def parse(text, *, default_name: str = "sweep") -> TeamSpec:
         return parse(text, default_name=default_name)
+
+    def chunk(self, spec: TeamSpec) -> int:
+        return 64
 
     def count(self, spec: TeamSpec) -> int:
         return spec.n_teams
