@@ -10,7 +10,10 @@ Each run is a fresh process (`python -m cProfile -o PROF -m passwmr.cli sweep SP
 --no-progress`) on a fresh directory under a temporary one; the split is read from the profile's
 cumulative times (a function's time includes what it calls; where two categories nest, the outer one
 is reported net of the inner). cProfile adds its own cost to every Python call, so the Python parts
-are overstated against the core; the plain wall time of the same command is measured too.
+are overstated against the core; the plain wall time of the same command is measured too, and the
+cost outside the core is the plain wall time less the core's time. cProfile sees the main thread
+only: parquet writing, on the writer thread (engine.write), overlaps the next chunk and is not in
+the split ("pandas -> Arrow", "parquet" and "fsync" are then those of the spec and the probe only).
 """
 
 from __future__ import annotations
@@ -73,17 +76,18 @@ def split(profile: Path) -> dict[str, float]:
     """The categories of one profile, in seconds."""
     stats = pstats.Stats(str(profile)).stats  # {(file, line, name): (cc, nc, tt, ct, callers)}
     core = _tot(stats, "~", "<built-in method passwmr._core.simulate>")
-    simulate_chunk = _cum(stats, "sweep/runner.py", "simulate_chunk")
-    chunk_simulate = _cum(stats, "passwmr/_simulate.py", "simulate", ("sweep/runner.py", "simulate_chunk"))
-    validate = _cum(stats, "sweep/runner.py", "validate")
-    validate_simulate = _cum(stats, "passwmr/_simulate.py", "simulate", ("sweep/runner.py", "validate"))
+    # a chunk and the validation call simulate through the robot kind's Call (runner.py's `run`)
+    simulate_chunk = _cum(stats, "sweep/engine.py", "simulate_chunk")
+    chunk_simulate = _cum(stats, "sweep/runner.py", "run", ("sweep/engine.py", "simulate_chunk"))
+    validate = _cum(stats, "sweep/engine.py", "validate")
+    validate_simulate = _cum(stats, "sweep/runner.py", "run", ("sweep/engine.py", "validate"))
     # the core's share of each simulate() caller, in proportion to that caller's simulate() time
     all_simulate = chunk_simulate + validate_simulate or 1.0
     core_chunks = core * chunk_simulate / all_simulate
     core_validate = core * validate_simulate / all_simulate
-    sampling_chunks = _cum(stats, "sweep/sampling.py", "robots", ("sweep/runner.py", "simulate_chunk"))
+    sampling_chunks = _cum(stats, "sweep/runner.py", "calls", ("sweep/engine.py", "simulate_chunk"))
     bounds = _cum(stats, "sweep/bounds.py", "bound_columns")
-    write = _cum(stats, "sweep/dataset.py", "write", ("sweep/runner.py", "write"))
+    write = _cum(stats, "sweep/dataset.py", "write", ("sweep/engine.py", "put"))
     to_arrow = _cum(stats, "pyarrow/pandas_compat.py", "dataframe_to_arrays")
     parquet = _cum(stats, "pyarrow/parquet/core.py", "write_table", ("sweep/dataset.py", "_write_parquet"))
     fsync = _tot(stats, "~", "<built-in method posix.fsync>")
@@ -101,13 +105,14 @@ def split(profile: Path) -> dict[str, float]:
         "pandas -> Arrow (Table.from_pandas)": to_arrow,
         "parquet encode + write (pq.write_table)": parquet,
         "fsync": fsync,
-        "rest of Store.write": write - to_arrow - parquet - fsync,
+        "rest of Store.write": write - to_arrow - parquet - fsync,  # 0 when the writer thread writes
         "validation: core (1 step of every robot)": core_validate,
         "validation: sampling and result frames": validate - core_validate,
         "imports (whole run; the lazy ones overlap the first chunk)": imports,
     }
     out["everything else"] = total - sum(out.values())
     out["total (profiled)"] = total
+    out["core (chunks and validation)"] = core
     return out
 
 
@@ -147,6 +152,10 @@ def main(argv=None) -> int:
                 splits.append(split(profile))
                 tops = tops or top_functions(profile)
             medians = {k: statistics.median(s[k] for s in splits) for k in splits[0]}
+            outside = statistics.median(plain) - medians["core (chunks and validation)"]
+            results["outside_core_us_per_robot"] = outside / robots * 1e6
+            per_robot = outside / robots * 1e6
+            print(f"outside the core: plain wall - core = {outside:.2f} s, {per_robot:.2f} us/robot")
             results["split_s"] = splits
             print(f"{'median of ' + str(args.runs) + ' profiled runs':58s} {'s':>7s} {'us/robot':>9s}")
             for name, seconds in medians.items():
