@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from . import _core
+from ._core import cm_bound as _core_cm_bound
 from ._robots import _numbers
 from ._types import Bound
 from .errors import InvalidInputError
@@ -51,5 +51,5 @@ def cm_bound(
                 else "must be >= 0"
             )
             raise InvalidInputError(f"{name}[{i}] = {float(a[i])!r}: {reason}")
-    out = _core.cm_bound(*flat).reshape(shape)
+    out = _core_cm_bound(*flat).reshape(shape)
     return float(out) if out.ndim == 0 else out

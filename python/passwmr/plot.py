@@ -87,7 +87,7 @@ def path(result: AnyResult, robot: int = 0, *, inset: bool | None = None, title:
         Default: the robot, its switch count and its status.
     """
     if _is_team(result):
-        from .team.figures import paths_figure
+        from .figures.team import paths_figure
 
         with _style.style():
             return paths_figure(result, robot)
@@ -158,7 +158,7 @@ def series(result: AnyResult, robot: int = 0, *, title: str | None = None) -> Fi
         Default: the robot, its switch count and its status.
     """
     if _is_team(result):
-        from .team.figures import series_figure
+        from .figures.team import series_figure
 
         with _style.style():
             return series_figure(result, robot)

@@ -21,7 +21,10 @@ def register(subparsers) -> None:
     p.add_argument("spec", help="the sweep specification (TOML), e.g. sweeps/default.toml")
     p.add_argument("--out", required=True, metavar="DIR", help="the dataset directory")
     p.add_argument(
-        "--chunk", type=int, default=None, help="robots per chunk (default 1024); teams for a team sweep (64)"
+        "--chunk",
+        type=int,
+        default=None,
+        help="robots per chunk (default: ~6.7e7 robot-steps, 1024 to 65536); teams for a team sweep (64)",
     )
     p.add_argument(
         "--threads",
@@ -51,7 +54,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from ..errors import PasswmrError
-    from ..sweep import dataset
+    from ..sweep import load
     from ..sweep.summarize import summarize
 
     try:
@@ -69,7 +72,7 @@ def run(args) -> int:
     except OSError as exc:  # a file the store does not write itself (the spec, a temporary)
         raise PasswmrError(f"{exc.filename or args.out}: {exc.strerror or exc}") from None
     if args.summary:
-        print(summarize(dataset.load(args.out)))
+        print(summarize(load(args.out)))
     return 0
 
 
@@ -113,7 +116,7 @@ def _check_size(args, size, cores) -> None:
 
 
 def _is_team(path: str) -> bool:
-    from ..sweep.team import is_team_spec
+    from ..sweep.spec import is_team_spec
 
     try:
         return is_team_spec(Path(path).read_text())
@@ -128,7 +131,7 @@ def _run_robots(args) -> None:
     print(f"{parsed.name}: {sampling.describe(parsed)} -> {args.out}", file=sys.stderr)
     for note in parsed.notes():
         print(f"note: {note}", file=sys.stderr)
-    chunk, threads = _numbers(args, 1024)
+    chunk, threads = _numbers(args, 1024 if args.dask is not None else runner.default_chunk(parsed))
     cores = (threads or os.cpu_count()) if args.dask is None else None
     _check_size(args, runner.estimate(parsed, chunk), cores)
     if args.dask is None:
