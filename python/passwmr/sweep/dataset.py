@@ -5,6 +5,7 @@
     DIR/switches/part-A-B.parquet     their switch log (the first log_switches switches of each)
     DIR/.passwmr.lock                 while a run writes: its process id and host
     DIR/damaged/                      parts a resume found damaged or unpaired, moved aside (never deleted)
+    DIR/.staged/TOKEN/                parts a Dask worker wrote, until the client commits them (below)
 
 A chunk is written to a hidden temporary file and renamed into place (switches first, robots
 last), so a reader never sees a partial file and a chunk is finished exactly when its robots part
@@ -23,6 +24,13 @@ a part that fails is moved to DIR/damaged/ with its partner and its chunk runs a
 touches only the names it writes (`part-<12 digits>-<12 digits>.parquet`, their hidden
 temporaries, sweep.toml, the lock); any other file in DIR is left alone.
 
+DIR is a local path or an fsspec URL (storage.py: s3://bucket/run, ...). On a Dask cluster the
+workers may write the parts themselves (`stage`): each attempt of a chunk writes under its own
+DIR/.staged/TOKEN/ and reports what it wrote (rows, md5 of each file); the client `commit`s a chunk
+only from such a report, after checking the staged files' digests, by moving them to their final
+names (switches first, robots last, as above). An attempt never reported, or a client that died
+before committing, leaves only DIR/.staged/, which the next run removes under the lock.
+
 A team sweep (team.py; its sweep.toml has a [team] table) has the same layout with teams/ in place
 of robots/ (one row per team), written by the same code (`TeamStore`); `load` reads either kind.
 """
@@ -31,6 +39,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import errno
+import hashlib
 import json
 import os
 import re
@@ -46,14 +55,16 @@ import pyarrow.parquet as pq
 from ..errors import DamagedFileError, InvalidInputError, PasswmrError, SweepLockedError
 from . import sampling
 from .spec import Spec, parse
+from .storage import Lease, Url, location, move, opened, publish, put, remove_tree
 
 SPEC_FILE = "sweep.toml"
 LOCK_FILE = ".passwmr.lock"
 DAMAGED = "damaged"
+STAGED = ".staged"
 PART_KEY = b"passwmr.part"
 _PART = re.compile(r"^part-(\d{12})-(\d{12})\.parquet$")
 _TMP = re.compile(r"^\.(part-\d{12}-\d{12}\.parquet|sweep\.toml)\.tmp$")
-_OURS = (SPEC_FILE, LOCK_FILE, f".{SPEC_FILE}.tmp")  # files of DIR itself that the store writes
+_OURS = (SPEC_FILE, LOCK_FILE, f".{SPEC_FILE}.tmp", STAGED)  # files of DIR itself that the store writes
 
 
 def part_name(start: int, stop: int) -> str:
@@ -122,7 +133,9 @@ class Lock:
         self.release()
 
 
-def _make_dir(path: Path) -> None:
+def _make_dir(path: Path | Url) -> None:
+    if isinstance(path, Url) and not path.has_dirs:
+        return  # a prefix of an object store: nothing to make, and a file is no obstacle
     if path.exists() and not path.is_dir():
         raise InvalidInputError(f"{path}: a file, not a directory; choose another --out")
     try:
@@ -137,12 +150,12 @@ class Store:
     noun, id_column = "robots", "robot"
 
     def __init__(self, root: str | Path):
-        self.root = Path(root)
+        self.root = location(root)
         self.robots_dir = self.root / "robots"
         self.switches_dir = self.root / "switches"
 
-    def lock(self) -> Lock:
-        return Lock(self.root)
+    def lock(self) -> Lock | Lease:
+        return Lease(self.root) if isinstance(self.root, Url) else Lock(self.root)
 
     def read_spec(self) -> tuple[Spec, dict] | None:
         """The stored spec and run metadata, None for a directory that holds no sweep yet."""
@@ -173,6 +186,11 @@ class Store:
             for path in folder.iterdir() if folder.is_dir() else ():
                 if _TMP.match(path.name) and path.is_file():
                     path.unlink()
+        self.clean_staged()
+
+    def clean_staged(self) -> None:
+        """Drop every uncommitted attempt (DIR/.staged/): under the lock, or once all are committed."""
+        remove_tree(self.root / STAGED)
 
     def repair(self, total: int, meta: dict, schemas: tuple[pa.Schema, pa.Schema] | None) -> list[str]:
         """Verify every part and move aside (to DIR/damaged/) what fails, its partner with it; return
@@ -231,6 +249,8 @@ class Store:
         if schemas and not _same_schema(switches.schema.to_arrow_schema(), schemas[1]):
             return "its switches part's columns differ from this sweep's"
         for path, whose in ((self.robots_dir / name, ""), (partner, "its switches part: ")):
+            if isinstance(path, Url):  # an object store checks its objects' bytes itself; spare the download
+                continue
             try:  # every page against its CRC: a flipped bit of a part of the right length
                 pq.read_table(path, page_checksum_verification=True, use_threads=False)
             except (OSError, pa.ArrowException) as exc:
@@ -249,7 +269,7 @@ class Store:
             while target.exists():
                 i += 1
                 target = target_dir / f"{name}.{i}"
-            os.replace(path, target)
+            move(path, target)
             out.append(f"{path} -> {target}: {problem if not out else 'the partner of the part above'}")
         return out
 
@@ -265,13 +285,57 @@ class Store:
         return [(a, b) for a, b, _ in self._parts(self.robots_dir)]
 
     def write(self, start: int, stop: int, robots: pd.DataFrame, switches: pd.DataFrame, meta: dict) -> None:
+        """Write one chunk here (the client, or a local run): switches part first, robots part last."""
         name = part_name(start, stop)
-        part = {"start": start, "stop": stop}
-        _write_parquet(
-            self.switches_dir / name, switches, {**meta, PART_KEY: _json({**part, "rows": len(switches)})}
-        )
-        info = {**part, "rows": len(robots), "switches": len(switches)}
-        _write_parquet(self.robots_dir / name, robots, {**meta, PART_KEY: _json(info)})
+        for folder, frame, part_meta in _tables(self, start, stop, robots, switches, meta):
+            _write_parquet(folder / name, frame, part_meta)
+
+    def stage(
+        self, start: int, stop: int, robots: pd.DataFrame, switches: pd.DataFrame, meta: dict, token: str
+    ) -> dict:
+        """Write one chunk as attempt `token` (a worker), under DIR/.staged/TOKEN/; return the report
+        the client commits it from: the range, the row counts and the md5 of each file."""
+        name, report = part_name(start, stop), {"start": start, "stop": stop, "token": token, "md5": {}}
+        report.update(rows=len(robots), switches=len(switches))
+        for folder, frame, part_meta in _tables(self, start, stop, robots, switches, meta):
+            data = _encode(frame, part_meta)
+            staged = self.root / STAGED / token / folder.name
+            _make_dir(staged)
+            put(staged / name, data)
+            report["md5"][folder.name] = hashlib.md5(data, usedforsecurity=False).hexdigest()
+        return report
+
+    def commit(self, report: dict) -> None:
+        """Publish a staged chunk (the client): its files checked against the worker's report, then
+        moved to their final names, switches first; the robots part's arrival is the commit."""
+        from .storage import digest
+
+        name, attempt = part_name(report["start"], report["stop"]), self.root / STAGED / report["token"]
+        folders = (self.switches_dir, self.robots_dir)
+        for folder in folders:
+            staged = attempt / folder.name / name
+            try:
+                got = digest(staged)
+            except FileNotFoundError:
+                got = "nothing (missing)"
+            if got != report["md5"][folder.name]:
+                raise DamagedFileError(
+                    f"{staged}: holds md5 {got}, its worker wrote {report['md5'][folder.name]}; the store lost"
+                    " or changed a staged part: run the same command again to rerun its chunk"
+                )
+        for folder in folders:
+            publish(attempt / folder.name / name, folder / name)
+        remove_tree(attempt)
+
+
+def _tables(store: Store, start: int, stop: int, robots, switches, meta: dict):
+    """(folder, frame, parquet metadata) of a chunk's two parts, in the order they are published."""
+    part = {"start": start, "stop": stop}
+    info = {**part, "rows": len(robots), "switches": len(switches)}
+    return (
+        (store.switches_dir, switches, {**meta, PART_KEY: _json({**part, "rows": len(switches)})}),
+        (store.robots_dir, robots, {**meta, PART_KEY: _json(info)}),
+    )
 
 
 class TeamStore(Store):
@@ -337,10 +401,11 @@ def _same_schema(a: pa.Schema, b: pa.Schema) -> bool:
     return plain(a) == plain(b)
 
 
-def _footer(path: Path):
+def _footer(path: Path | Url):
     """The parquet footer of a part, or a one-line reason why it cannot be read."""
     try:
-        return pq.read_metadata(path)
+        with opened(path) as source:
+            return pq.read_metadata(source)
     except (OSError, pa.ArrowException) as exc:
         return f"unreadable ({_line(exc)})"
 
@@ -361,18 +426,47 @@ def _line(exc: BaseException) -> str:
     return text[0] if text else type(exc).__name__
 
 
-def _write_parquet(path: Path, frame: pd.DataFrame, meta: dict) -> None:
+def _table(frame: pd.DataFrame, meta: dict) -> pa.Table:
     table = pa.Table.from_pandas(frame, preserve_index=False)
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
+    return table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
+
+
+_PARQUET = {"compression": "zstd", "write_page_checksum": True}
+
+
+def _encode(frame: pd.DataFrame, meta: dict) -> bytes:
+    """A part's parquet bytes, as `_write_parquet` writes them."""
+    sink = pa.BufferOutputStream()
+    pq.write_table(_table(frame, meta), sink, **_PARQUET)
+    return sink.getvalue().to_pybytes()
+
+
+def _write_parquet(path: Path | Url, frame: pd.DataFrame, meta: dict) -> None:
+    if isinstance(path, Url):  # an object store's put is atomic: no temporary
+        _remote_put(path, _encode(frame, meta))
+        return
     tmp = path.with_name(f".{path.name}.tmp")
     try:
-        pq.write_table(table, tmp, compression="zstd", write_page_checksum=True)
+        pq.write_table(_table(frame, meta), tmp, **_PARQUET)
         _atomic_rename(tmp, path)
     except OSError as exc:
         _write_failed(tmp, path, exc)
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+def _remote_put(path: Url, data: bytes) -> None:
+    try:
+        put(path, data)
+    except OSError as exc:
+        raise PasswmrError(
+            f"{path}: cannot write ({_line(exc)}); what was written before is kept: run the same command"
+            " again to resume"
+        ) from None
+
+
+def _atomic_write(path: Path | Url, data: bytes) -> None:
+    if isinstance(path, Url):
+        _remote_put(path, data)
+        return
     tmp = path.with_name(f".{path.name}.tmp")
     try:
         tmp.write_bytes(data)
@@ -572,9 +666,9 @@ def load(root: str | Path) -> Dataset | TeamDataset:
     """Read the sweep in directory `root` (finished chunks only, if it is still running); a team
     sweep gives a TeamDataset. A part that cannot be read (or its switches part missing) raises
     DamagedFileError naming the file."""
-    path = Path(root) / SPEC_FILE
+    path = location(root) / SPEC_FILE
     if not path.is_file():
-        raise InvalidInputError(f"{Path(root)}: no {SPEC_FILE}; not a sweep directory")
+        raise InvalidInputError(f"{location(root)}: no {SPEC_FILE}; not a sweep directory")
     team = _is_team(_read_text(path))
     store = TeamStore(root) if team else Store(root)
     spec, run = store.read_spec()
@@ -601,7 +695,8 @@ def _read(folder: Path, parts: list[tuple[int, int]], key: str | None) -> pd.Dat
     for a, b in parts:
         path = folder / part_name(a, b)
         try:
-            table = pq.read_table(path, page_checksum_verification=True)
+            with opened(path) as source:
+                table = pq.read_table(source, page_checksum_verification=True)
         except FileNotFoundError:
             raise DamagedFileError(
                 f"{path}: missing (its partner part exists); run the sweep's command again to rerun the chunk"
