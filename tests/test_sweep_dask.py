@@ -87,17 +87,18 @@ def test_a_local_cluster_makes_the_local_dataset(client, reference, tmp_path):
 
 
 class KillOnce(distributed.WorkerPlugin):
-    """Kills its worker (SIGKILL) as the `nth` chunk task it was given starts executing, once in the
-    whole cluster (the marker file decides), and leaves the killed pid and task key in the marker."""
+    """Kills its worker (SIGKILL) as the `nth` chunk task it was given starts executing (or, with
+    when="memory", as it finishes, before the scheduler hears of it), once in the whole cluster (the
+    marker file decides), and leaves the killed pid and task key in the marker."""
 
-    def __init__(self, marker: str, nth: int):
-        self.marker, self.nth = marker, nth
+    def __init__(self, marker: str, nth: int, when: str = "executing"):
+        self.marker, self.nth, self.when = marker, nth, when
 
     def setup(self, worker):
         self.started = 0
 
     def transition(self, key, start, finish, **kwargs):
-        if finish != "executing" or not str(key).startswith("passwmr-chunk-"):
+        if finish != self.when or not str(key).startswith(("passwmr-chunk-", "passwmr-write-")):
             return
         self.started += 1
         if self.started != self.nth:

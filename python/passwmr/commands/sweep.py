@@ -19,7 +19,13 @@ def register(subparsers) -> None:
         "command finishes the remaining chunks; the result does not depend on --chunk or --threads.",
     )
     p.add_argument("spec", help="the sweep specification (TOML), e.g. sweeps/default.toml")
-    p.add_argument("--out", required=True, metavar="DIR", help="the dataset directory")
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="the dataset: a directory, or an fsspec URL (s3://bucket/run, file:///shared/run; "
+        "credentials from the usual places, e.g. AWS_* variables)",
+    )
     p.add_argument(
         "--chunk", type=int, default=None, help="robots per chunk (default 1024); teams for a team sweep (64)"
     )
@@ -34,9 +40,16 @@ def register(subparsers) -> None:
         metavar="CLUSTER",
         default=None,
         help="run the chunks as Dask tasks: local:N (a LocalCluster of N worker processes), a "
-        "scheduler address (tcp://host:8786) or a scheduler file (*.json); this process writes DIR, "
-        "the same dataset as without --dask (docs/dask.md; needs pip install 'passwmr[dask]'); "
-        "not for team sweeps",
+        "scheduler address (tcp://host:8786) or a scheduler file (*.json); the same dataset as "
+        "without --dask (docs/dask.md; needs pip install 'passwmr[dask]')",
+    )
+    p.add_argument(
+        "--write-on",
+        choices=("client", "workers"),
+        default=None,
+        help="with --dask, who writes the parts: this process (client; the default for a directory) or "
+        "each worker its own chunks, committed by this process from their reports (workers; the "
+        "default for a URL; needs --out reachable from every worker)",
     )
     p.add_argument(
         "--yes",
@@ -93,13 +106,19 @@ def _check_size(args, size, cores) -> None:
     from .._simulate import size as shown
     from ..errors import InvalidInputError
 
+    from ..sweep.storage import Url, location
+
     print(size.describe(cores), file=sys.stderr)
-    where = Path(args.out).absolute()
-    while not where.exists():
-        where = where.parent
-    free = shutil.disk_usage(where).free
     if args.yes:
         return
+    where = location(args.out)
+    if isinstance(where, Url):
+        free = float("inf")  # an object store's room is not ours to measure
+    else:
+        where = where.absolute()
+        while not where.exists():
+            where = where.parent
+        free = shutil.disk_usage(where).free
     if size.robot_steps > MAX_ROBOT_STEPS:
         raise InvalidInputError(
             f"{args.spec}: {size.robot_steps:.3g} robot-steps, more than the {MAX_ROBOT_STEPS:.0e} a sweep"
@@ -129,6 +148,7 @@ def _run_robots(args) -> None:
     for note in parsed.notes():
         print(f"note: {note}", file=sys.stderr)
     chunk, threads = _numbers(args, 1024)
+    _write_on_needs_dask(args)
     cores = (threads or os.cpu_count()) if args.dask is None else None
     _check_size(args, runner.estimate(parsed, chunk), cores)
     if args.dask is None:
@@ -138,8 +158,16 @@ def _run_robots(args) -> None:
 
         threads = 1 if args.threads is None else args.threads
         distributed.run(
-            parsed, args.out, args.dask, chunk=chunk, threads=threads, progress=not args.no_progress
-        )
+            parsed, args.out, args.dask, chunk=chunk, threads=threads, progress=not args.no_progress,
+            write_on=args.write_on,
+        )  # fmt: skip
+
+
+def _write_on_needs_dask(args) -> None:
+    from ..errors import InvalidInputError
+
+    if args.write_on is not None and args.dask is None:
+        raise InvalidInputError(f"--write-on {args.write_on}: only with --dask (a local run writes itself)")
 
 
 def _run_team(args) -> None:

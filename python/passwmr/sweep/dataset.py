@@ -116,6 +116,9 @@ class Lock:
             self.fd = fd
             return self
 
+    def check(self) -> None:
+        """Nothing to check: a flock is held until released or its holder dies."""
+
     def release(self) -> None:
         if self.fd is None:
             return
@@ -323,9 +326,15 @@ class Store:
                     f"{staged}: holds md5 {got}, its worker wrote {report['md5'][folder.name]}; the store lost"
                     " or changed a staged part: run the same command again to rerun its chunk"
                 )
-        for folder in folders:
-            publish(attempt / folder.name / name, folder / name)
-        remove_tree(attempt)
+        try:
+            for folder in folders:
+                publish(attempt / folder.name / name, folder / name)
+            remove_tree(attempt)
+        except OSError as exc:
+            raise PasswmrError(
+                f"{self.root}: cannot commit {self.noun} {report['start']}..{report['stop'] - 1} ({_line(exc)});"
+                " the committed chunks are kept: run the same command again to resume"
+            ) from None
 
 
 def _tables(store: Store, start: int, stop: int, robots, switches, meta: dict):

@@ -4,14 +4,22 @@
     run(spec, out, "tcp://host:8786")    a running scheduler (or a scheduler file, *.json)
     run(spec, out, client)               a distributed.Client you made
 
-Workers compute chunks (`runner.simulate_chunk`) and return the two tables; this process, the
-client, writes them with the same `runner.plan` and `runner.write` as a local run. So the
-dataset has a local run's layout and content by construction, and:
+Where the parts are written is `write_on`:
 
-- a worker killed mid-sweep loses only results it had not handed back; the scheduler reruns its
-  tasks elsewhere, and since only the client writes, each part is written once, atomically;
-- the client killed, the finished parts are on disk and a rerun plans only the rest, as a local
-  run does; the work lost is that of the chunks in flight.
+- "client" (the default for a local directory): workers compute chunks (`runner.simulate_chunk`)
+  and return the two tables; this process writes them with the same `runner.plan` and
+  `runner.write` as a local run. A worker killed mid-sweep loses only results it had not handed
+  back; the scheduler reruns its tasks elsewhere, and since only the client writes, each part is
+  written once, atomically.
+- "workers" (the default for a URL, e.g. s3://bucket/run; or a directory every worker sees):
+  each task also writes its chunk, as one attempt under DIR/.staged/TOKEN/ (`Store.stage`, a fresh
+  token per attempt), and returns only the report (range, rows, md5 of each file). The client
+  commits a chunk from its report (`Store.commit`: digests checked, files moved to their final
+  names). Two attempts of one chunk (a worker that died after writing) never collide, and only a
+  reported attempt is committed; the rest of .staged/ is removed at the end and by any rerun.
+
+Either way the dataset has a local run's layout and content, and with the client killed, the
+committed parts are kept and a rerun plans only the rest, as a local run does.
 
 Task keys are a function of the spec and the chunk ("passwmr-chunk-<spec hash>-<start>-<stop>"),
 so the dashboard names what runs, and two clients asking for one chunk at once share one task.
@@ -28,6 +36,7 @@ import hashlib
 import socket
 import sys
 import time
+import uuid
 from collections.abc import Iterator
 from contextlib import closing, contextmanager
 from pathlib import Path
@@ -35,9 +44,12 @@ from pathlib import Path
 from ..errors import InvalidInputError, PasswmrError
 from . import runner, sampling
 from .dataset import Store
+from .progress import Progress
 from .spec import Spec, parse
+from .storage import Url, location
 
 LOCAL = "local:"
+WRITE_ON = ("client", "workers")
 _REFRESH = 1.0  # seconds between looks at the cluster's size, which may grow or shrink
 
 
@@ -55,25 +67,34 @@ def run(
     in_flight: int | None = None,
     progress: bool | None = True,
     stream=None,
+    write_on: str | None = None,
 ) -> Store:
-    """Run (or finish) `spec` into directory `out` on a Dask cluster; returns the finished Store.
+    """Run (or finish) `spec` into `out` (a directory or an fsspec URL) on a Dask cluster; returns
+    the finished Store.
 
     `cluster` is "local:N", a scheduler address or scheduler file, or a `distributed.Client`.
     `threads` is the core's thread count inside each task: 1 (the default) fits one task per
-    worker thread. `in_flight` bounds the chunks submitted and not yet written (default: twice the
-    cluster's threads, at least 4), which bounds the results held in memory.
+    worker thread. `in_flight` bounds the chunks submitted and not yet committed (default: twice
+    the cluster's threads, at least 4), which bounds the results held in memory. `write_on` is
+    "client" or "workers" (module docstring); the default is "workers" for a URL, else "client".
     """
     _target(cluster)  # a wrong argument is named before anything runs
     if threads is not None and threads < 1:
         raise InvalidInputError(f"threads = {threads}: must be >= 1")
     if in_flight is not None and in_flight < 1:
         raise InvalidInputError(f"in_flight = {in_flight}: must be >= 1")
+    write_on = default_write_on(out) if write_on is None else write_on
+    if write_on not in WRITE_ON:
+        raise InvalidInputError(f"--write-on {write_on}: expected {' or '.join(WRITE_ON)}")
     with runner.plan(spec, out, chunk=chunk) as ready:  # validated and locked before any cluster starts
         if not ready.todo:
             return runner.write(ready, [], progress=progress, stream=stream)
         try:
-            with connect(cluster) as client, closing(_computed(client, ready, threads, in_flight)) as chunks:
-                return runner.write(ready, chunks, progress=progress, stream=stream)
+            with connect(cluster) as client:
+                if write_on == "workers":
+                    return _commit_all(client, ready, threads, in_flight, progress, stream)
+                with closing(_computed(client, ready, threads, in_flight)) as chunks:
+                    return runner.write(ready, chunks, progress=progress, stream=stream)
         except PasswmrError:
             raise
         except Exception as exc:  # the scheduler lost, the futures cancelled, the connection closed
@@ -135,12 +156,34 @@ def spec_key(spec: Spec) -> str:
     return hashlib.sha256(spec.to_toml().encode()).hexdigest()[:16]
 
 
+def default_write_on(out) -> str:
+    """Workers write to a URL (the point of one); the client to a local directory (no shared
+    filesystem needed)."""
+    return "workers" if isinstance(location(out), Url) else "client"
+
+
 def compute_chunk(text: str, start: int, stop: int, threads: int | None):
-    """The task: the tables of robots start..stop-1 of the spec in canonical TOML `text`, and what
-    the client checks of the worker (its versions, its host)."""
+    """The task when the client writes: the tables of robots start..stop-1 of the spec in canonical
+    TOML `text`, and what the client checks of the worker (its versions, its host)."""
     spec, design = _design(text)
     robots, switches = runner.simulate_chunk(spec, start, stop, design, threads=threads)
-    return robots, switches, runner.versions(), socket.gethostname()
+    return (robots, switches), runner.versions(), socket.gethostname()
+
+
+def stage_chunk(text: str, start: int, stop: int, threads: int | None, out: str, meta: dict):
+    """The task when workers write: compute the chunk, write it as a fresh attempt under
+    `out`/.staged/ and return its report (Store.stage), with the worker's versions and host."""
+    spec, design = _design(text)
+    robots, switches = runner.simulate_chunk(spec, start, stop, design, threads=threads)
+    host = socket.gethostname()
+    try:
+        report = Store(out).stage(start, stop, robots, switches, meta, uuid.uuid4().hex)
+    except OSError as exc:  # no credentials, no such bucket, the shared directory not mounted here
+        raise PasswmrError(
+            f"a worker on {host} cannot write {out} ({type(exc).__name__}: {_one_line(exc)}); give every"
+            " worker access to it, or use --write-on client"
+        ) from None
+    return report, runner.versions(), host
 
 
 @functools.lru_cache(maxsize=4)
@@ -151,9 +194,41 @@ def _design(text: str) -> tuple[Spec, sampling.Design]:
 
 
 def _computed(client, ready: runner.Plan, threads: int | None, in_flight: int | None):
-    """Yield (start, stop, robots, switches) as tasks finish, keeping a bounded number in flight."""
+    """Yield (start, stop, robots, switches) as the workers hand chunks back, for `runner.write`."""
+    for a, b, (robots, switches) in _results(client, ready, threads, in_flight, compute_chunk, ()):
+        yield a, b, robots, switches
+
+
+def _commit_all(client, ready: runner.Plan, threads, in_flight, progress, stream) -> Store:
+    """Commit each chunk as its worker reports it written, with the progress line; then drop the
+    attempts never reported (a worker that died between writing and reporting)."""
+    runner.report_moved(ready.moved, stream)
+    store = ready.store
+    bar = Progress(ready.spec.n_robots, ready.done, label=ready.spec.name, stream=stream) if progress else None
+    args = (_shared(store.root), ready.meta)
+    with closing(_results(client, ready, threads, in_flight, stage_chunk, args)) as reports:
+        for a, b, report in reports:
+            ready.lock.check()  # an object store's lease lost: another run may be committing now
+            store.commit(report)
+            if bar:
+                bar.update(b - a)
+    store.clean_staged()
+    if bar:
+        bar.close()
+    return store
+
+
+def _shared(root) -> str:
+    """`root` as workers elsewhere name it: the URL, or the absolute path."""
+    return str(root) if isinstance(root, Url) else str(Path(root).absolute())
+
+
+def _results(client, ready: runner.Plan, threads: int | None, in_flight: int | None, task, args: tuple):
+    """Yield (start, stop, payload) as tasks `task(text, start, stop, threads, *args)` finish,
+    keeping a bounded number in flight; every worker's versions are checked."""
     distributed = _distributed()
     text, key = ready.spec.to_toml(), spec_key(ready.spec)
+    kind = "chunk" if task is compute_chunk else "write"  # distinct keys: two kinds of task
     todo = iter(ready.todo)
     pending: dict[str, tuple[object, int, int]] = {}  # task key -> (future, start, stop)
     # with_results: the client fetches finished results in the background while it writes
@@ -169,7 +244,7 @@ def _computed(client, ready: runner.Plan, threads: int | None, in_flight: int | 
             if chunk is None:
                 return
             a, b = chunk
-            future = client.submit(compute_chunk, text, a, b, threads, key=f"passwmr-chunk-{key}-{a}-{b}")
+            future = client.submit(task, text, a, b, threads, *args, key=f"passwmr-{kind}-{key}-{a}-{b}")
             pending[future.key] = (future, a, b)
             finished.add(future)
 
@@ -187,12 +262,14 @@ def _computed(client, ready: runner.Plan, threads: int | None, in_flight: int | 
                         "running out of memory is the usual cause: use a smaller --chunk or give "
                         "each worker more memory, then rerun to resume"
                     ) from None
+                if isinstance(exc, PasswmrError):  # a worker's one-line refusal
+                    raise exc from None
                 raise exc.with_traceback(traceback)
             del pending[future.key]
             future.release()
-            robots, switches, remote, host = result
+            payload, remote, host = result
             _check_versions(ready.run, remote, host)
-            yield a, b, robots, switches
+            yield a, b, payload
             top_up()
     finally:  # stopped early (an error, Ctrl-C): drop what is still queued or running
         if pending:
