@@ -61,7 +61,7 @@ def s3():
 @pytest.fixture(scope="module")
 def cluster(s3):
     with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as local, distributed.Client(local) as client:  # fmt: skip
         yield client
 

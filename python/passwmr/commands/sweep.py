@@ -105,7 +105,6 @@ def _check_size(args, size, cores) -> None:
 
     from .._simulate import size as shown
     from ..errors import InvalidInputError
-
     from ..sweep.storage import Url, location
 
     print(size.describe(cores), file=sys.stderr)
@@ -147,20 +146,7 @@ def _run_robots(args) -> None:
     print(f"{parsed.name}: {sampling.describe(parsed)} -> {args.out}", file=sys.stderr)
     for note in parsed.notes():
         print(f"note: {note}", file=sys.stderr)
-    chunk, threads = _numbers(args, 1024)
-    _write_on_needs_dask(args)
-    cores = (threads or os.cpu_count()) if args.dask is None else None
-    _check_size(args, runner.estimate(parsed, chunk), cores)
-    if args.dask is None:
-        runner.run(parsed, args.out, chunk=chunk, threads=args.threads, progress=not args.no_progress)
-    else:
-        from ..sweep import distributed
-
-        threads = 1 if args.threads is None else args.threads
-        distributed.run(
-            parsed, args.out, args.dask, chunk=chunk, threads=threads, progress=not args.no_progress,
-            write_on=args.write_on,
-        )  # fmt: skip
+    _run_parsed(args, parsed, 1024, runner.estimate, runner.run)
 
 
 def _write_on_needs_dask(args) -> None:
@@ -171,16 +157,33 @@ def _write_on_needs_dask(args) -> None:
 
 
 def _run_team(args) -> None:
-    from ..errors import InvalidInputError
     from ..sweep import team
 
     parsed = team.parse_file(args.spec)
-    if args.dask is not None:
-        raise InvalidInputError(f"--dask {args.dask}: team sweeps run on this machine only; drop --dask")
     robots = int(team.sizes(parsed).sum())
     print(f"{parsed.name}: {team.describe(parsed, robots)} -> {args.out}", file=sys.stderr)
     for note in parsed.notes():
         print(f"note: {note}", file=sys.stderr)
-    chunk, threads = _numbers(args, 64)
-    _check_size(args, team.estimate(parsed, chunk), threads or os.cpu_count())
-    team.run(parsed, args.out, chunk=chunk, threads=args.threads, progress=not args.no_progress)
+    _run_parsed(args, parsed, 64, team.estimate, team.run)
+
+
+def _run_parsed(args, parsed, default_chunk: int, estimate, run_here) -> None:
+    """Check the numbers and the size, then run here or on Dask (robots or teams alike)."""
+    chunk, threads = _numbers(args, default_chunk)
+    _write_on_needs_dask(args)
+    cores = (threads or os.cpu_count()) if args.dask is None else None
+    _check_size(args, estimate(parsed, chunk), cores)
+    if args.dask is None:
+        run_here(parsed, args.out, chunk=chunk, threads=args.threads, progress=not args.no_progress)
+    else:
+        _on_dask(args, parsed, chunk)
+
+
+def _on_dask(args, parsed, chunk: int) -> None:
+    from ..sweep import distributed
+
+    threads = 1 if args.threads is None else args.threads
+    distributed.run(
+        parsed, args.out, args.dask, chunk=chunk, threads=threads, progress=not args.no_progress,
+        write_on=args.write_on,
+    )  # fmt: skip

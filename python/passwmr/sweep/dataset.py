@@ -55,7 +55,7 @@ import pyarrow.parquet as pq
 from ..errors import DamagedFileError, InvalidInputError, PasswmrError, SweepLockedError
 from . import sampling
 from .spec import Spec, parse
-from .storage import Lease, Url, location, move, opened, publish, put, remove_tree
+from .storage import Lease, Url, discard, location, move, opened, publish, put, remove_tree
 
 SPEC_FILE = "sweep.toml"
 LOCK_FILE = ".passwmr.lock"
@@ -323,17 +323,20 @@ class Store:
                 got = "nothing (missing)"
             if got != report["md5"][folder.name]:
                 raise DamagedFileError(
-                    f"{staged}: holds md5 {got}, its worker wrote {report['md5'][folder.name]}; the store lost"
-                    " or changed a staged part: run the same command again to rerun its chunk"
+                    f"{staged}: holds md5 {got}, its worker wrote {report['md5'][folder.name]};"
+                    " the store lost or changed a staged part: run the same command again to rerun its chunk"
                 )
         try:
             for folder in folders:
                 publish(attempt / folder.name / name, folder / name)
-            remove_tree(attempt)
+            if isinstance(attempt, Url):  # only its objects: an object store has no folders
+                discard([attempt / folder.name / name for folder in folders])
+            else:
+                remove_tree(attempt)
         except OSError as exc:
             raise PasswmrError(
-                f"{self.root}: cannot commit {self.noun} {report['start']}..{report['stop'] - 1} ({_line(exc)});"
-                " the committed chunks are kept: run the same command again to resume"
+                f"{self.root}: cannot commit {self.noun} {report['start']}..{report['stop'] - 1}"
+                f" ({_line(exc)}); the committed chunks are kept: run the same command again to resume"
             ) from None
 
 

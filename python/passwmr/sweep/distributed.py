@@ -6,11 +6,11 @@
 
 Where the parts are written is `write_on`:
 
-- "client" (the default for a local directory): workers compute chunks (`runner.simulate_chunk`)
-  and return the two tables; this process writes them with the same `runner.plan` and
-  `runner.write` as a local run. A worker killed mid-sweep loses only results it had not handed
-  back; the scheduler reruns its tasks elsewhere, and since only the client writes, each part is
-  written once, atomically.
+- "client" (the default for a local directory): workers compute chunks (`runner.simulate_chunk`,
+  or team.simulate_chunk for a team spec) and return the two tables; this process writes them
+  with the same plan and `Store.write` as a local run. A worker killed mid-sweep loses only
+  results it had not handed back; the scheduler reruns its tasks elsewhere, and since only the
+  client writes, each part is written once, atomically.
 - "workers" (the default for a URL, e.g. s3://bucket/run; or a directory every worker sees):
   each task also writes its chunk, as one attempt under DIR/.staged/TOKEN/ (`Store.stage`, a fresh
   token per attempt), and returns only the report (range, rows, md5 of each file). The client
@@ -37,8 +37,9 @@ import socket
 import sys
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import closing, contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InvalidInputError, PasswmrError
@@ -58,21 +59,22 @@ class DaskMissingError(PasswmrError, ImportError):
 
 
 def run(
-    spec: Spec,
+    spec,
     out,
     cluster,
     *,
-    chunk: int = 1024,
+    chunk: int | None = None,
     threads: int | None = 1,
     in_flight: int | None = None,
     progress: bool | None = True,
     stream=None,
     write_on: str | None = None,
 ) -> Store:
-    """Run (or finish) `spec` into `out` (a directory or an fsspec URL) on a Dask cluster; returns
-    the finished Store.
+    """Run (or finish) `spec` (of robots, or of teams: team.TeamSpec) into `out` (a directory or an
+    fsspec URL) on a Dask cluster; returns the finished Store.
 
-    `cluster` is "local:N", a scheduler address or scheduler file, or a `distributed.Client`.
+    `chunk` is items per task (default 1024 robots, 64 teams). `cluster` is "local:N", a
+    scheduler address or scheduler file, or a `distributed.Client`.
     `threads` is the core's thread count inside each task: 1 (the default) fits one task per
     worker thread. `in_flight` bounds the chunks submitted and not yet committed (default: twice
     the cluster's threads, at least 4), which bounds the results held in memory. `write_on` is
@@ -86,15 +88,18 @@ def run(
     write_on = default_write_on(out) if write_on is None else write_on
     if write_on not in WRITE_ON:
         raise InvalidInputError(f"--write-on {write_on}: expected {' or '.join(WRITE_ON)}")
-    with runner.plan(spec, out, chunk=chunk) as ready:  # validated and locked before any cluster starts
+    kind = _kind(kind_of(spec))
+    chunk = kind.chunk if chunk is None else chunk
+    with kind.plan(spec, out, chunk=chunk) as ready:  # validated and locked before any cluster starts
         if not ready.todo:
-            return runner.write(ready, [], progress=progress, stream=stream)
+            return _write_all(kind, ready, iter(()), progress, stream)
         try:
             with connect(cluster) as client:
-                if write_on == "workers":
-                    return _commit_all(client, ready, threads, in_flight, progress, stream)
-                with closing(_computed(client, ready, threads, in_flight)) as chunks:
-                    return runner.write(ready, chunks, progress=progress, stream=stream)
+                task, args = (stage_chunk, (_shared(ready.store.root), ready.meta))
+                if write_on == "client":
+                    task, args = compute_chunk, ()
+                with closing(_results(client, kind, ready, threads, in_flight, task, args)) as results:
+                    return _write_all(kind, ready, results, progress, stream)
         except PasswmrError:
             raise
         except Exception as exc:  # the scheduler lost, the futures cancelled, the connection closed
@@ -162,22 +167,60 @@ def default_write_on(out) -> str:
     return "workers" if isinstance(location(out), Url) else "client"
 
 
-def compute_chunk(text: str, start: int, stop: int, threads: int | None):
-    """The task when the client writes: the tables of robots start..stop-1 of the spec in canonical
-    TOML `text`, and what the client checks of the worker (its versions, its host)."""
-    spec, design = _design(text)
-    robots, switches = runner.simulate_chunk(spec, start, stop, design, threads=threads)
-    return (robots, switches), runner.versions(), socket.gethostname()
+@dataclass(frozen=True)
+class _Kind:
+    """What this module needs of a kind of sweep (robots, teams): named, so that a task names it."""
+
+    name: str
+    chunk: int  # items per task by default
+    parse: Callable
+    plan: Callable  # (spec, out, chunk=) -> a Plan holding the lock
+    simulate: Callable  # (spec, start, stop, design, threads=) -> (items, switches)
+    design: Callable  # spec -> sampling.Design
+    store: Callable  # root -> Store
+    total: Callable  # plan -> robots of the sweep (the progress line counts robots)
+    robots: Callable  # (plan, start, stop) -> robots of items start..stop-1
 
 
-def stage_chunk(text: str, start: int, stop: int, threads: int | None, out: str, meta: dict):
+def kind_of(spec) -> str:
+    from .team import TeamSpec
+
+    return "teams" if isinstance(spec, TeamSpec) else "robots"
+
+
+@functools.cache
+def _kind(name: str) -> _Kind:
+    if name == "teams":
+        from . import team
+        from .dataset import TeamStore
+
+        return _Kind(
+            "teams", 64, team.parse, team.plan, team.simulate_chunk,
+            lambda spec: sampling.Design(spec.design), TeamStore,
+            lambda plan: int(plan.sizes.sum()), lambda plan, a, b: plan.robots(a, b),
+        )  # fmt: skip
+    return _Kind(
+        "robots", 1024, parse, runner.plan, runner.simulate_chunk, sampling.Design, Store,
+        lambda plan: plan.spec.n_robots, lambda plan, a, b: b - a,
+    )  # fmt: skip
+
+
+def compute_chunk(kind: str, text: str, start: int, stop: int, threads: int | None):
+    """The task when the client writes: the tables of items start..stop-1 of the spec of `kind` in
+    canonical TOML `text`, and what the client checks of the worker (its versions, its host)."""
+    spec, design = _design(kind, text)
+    tables = _kind(kind).simulate(spec, start, stop, design, threads=threads)
+    return tables, runner.versions(), socket.gethostname()
+
+
+def stage_chunk(kind: str, text: str, start: int, stop: int, threads: int | None, out: str, meta: dict):
     """The task when workers write: compute the chunk, write it as a fresh attempt under
     `out`/.staged/ and return its report (Store.stage), with the worker's versions and host."""
-    spec, design = _design(text)
-    robots, switches = runner.simulate_chunk(spec, start, stop, design, threads=threads)
+    spec, design = _design(kind, text)
+    items, switches = _kind(kind).simulate(spec, start, stop, design, threads=threads)
     host = socket.gethostname()
     try:
-        report = Store(out).stage(start, stop, robots, switches, meta, uuid.uuid4().hex)
+        report = _kind(kind).store(out).stage(start, stop, items, switches, meta, uuid.uuid4().hex)
     except OSError as exc:  # no credentials, no such bucket, the shared directory not mounted here
         raise PasswmrError(
             f"a worker on {host} cannot write {out} ({type(exc).__name__}: {_one_line(exc)}); give every"
@@ -187,31 +230,28 @@ def stage_chunk(text: str, start: int, stop: int, threads: int | None, out: str,
 
 
 @functools.lru_cache(maxsize=4)
-def _design(text: str) -> tuple[Spec, sampling.Design]:
+def _design(kind: str, text: str) -> tuple[Spec, sampling.Design]:
     # one Design per spec and worker process: the "lhs" method builds its whole hypercube once
-    spec = parse(text)
-    return spec, sampling.Design(spec)
+    spec = _kind(kind).parse(text)
+    return spec, _kind(kind).design(spec)
 
 
-def _computed(client, ready: runner.Plan, threads: int | None, in_flight: int | None):
-    """Yield (start, stop, robots, switches) as the workers hand chunks back, for `runner.write`."""
-    for a, b, (robots, switches) in _results(client, ready, threads, in_flight, compute_chunk, ()):
-        yield a, b, robots, switches
-
-
-def _commit_all(client, ready: runner.Plan, threads, in_flight, progress, stream) -> Store:
-    """Commit each chunk as its worker reports it written, with the progress line; then drop the
-    attempts never reported (a worker that died between writing and reporting)."""
+def _write_all(kind: _Kind, ready, results, progress, stream) -> Store:
+    """Write (the client's tables) or commit (the workers' reports) each chunk as it comes, with the
+    progress line; then drop the attempts never reported (a worker that died after writing)."""
     runner.report_moved(ready.moved, stream)
-    store = ready.store
-    bar = Progress(ready.spec.n_robots, ready.done, label=ready.spec.name, stream=stream) if progress else None
-    args = (_shared(store.root), ready.meta)
-    with closing(_results(client, ready, threads, in_flight, stage_chunk, args)) as reports:
-        for a, b, report in reports:
-            ready.lock.check()  # an object store's lease lost: another run may be committing now
-            store.commit(report)
-            if bar:
-                bar.update(b - a)
+    store, total = ready.store, kind.total(ready)
+    done = total - sum(kind.robots(ready, a, b) for a, b in ready.todo)
+    bar = Progress(total, done, label=ready.spec.name, stream=stream) if progress else None
+    for a, b, payload in results:
+        if ready.lock is not None:
+            ready.lock.check()  # an object store's lease lost: another run may be writing now
+        if isinstance(payload, dict):
+            store.commit(payload)
+        else:
+            store.write(a, b, *payload, ready.meta)
+        if bar:
+            bar.update(kind.robots(ready, a, b))
     store.clean_staged()
     if bar:
         bar.close()
@@ -223,12 +263,12 @@ def _shared(root) -> str:
     return str(root) if isinstance(root, Url) else str(Path(root).absolute())
 
 
-def _results(client, ready: runner.Plan, threads: int | None, in_flight: int | None, task, args: tuple):
-    """Yield (start, stop, payload) as tasks `task(text, start, stop, threads, *args)` finish,
+def _results(client, kind: _Kind, ready, threads: int | None, in_flight: int | None, task, args: tuple):
+    """Yield (start, stop, payload) as tasks `task(kind, text, start, stop, threads, *args)` finish,
     keeping a bounded number in flight; every worker's versions are checked."""
     distributed = _distributed()
     text, key = ready.spec.to_toml(), spec_key(ready.spec)
-    kind = "chunk" if task is compute_chunk else "write"  # distinct keys: two kinds of task
+    prefix = "chunk" if task is compute_chunk else "write"  # distinct keys: two kinds of task
     todo = iter(ready.todo)
     pending: dict[str, tuple[object, int, int]] = {}  # task key -> (future, start, stop)
     # with_results: the client fetches finished results in the background while it writes
@@ -244,7 +284,9 @@ def _results(client, ready: runner.Plan, threads: int | None, in_flight: int | N
             if chunk is None:
                 return
             a, b = chunk
-            future = client.submit(task, text, a, b, threads, *args, key=f"passwmr-{kind}-{key}-{a}-{b}")
+            future = client.submit(
+                task, kind.name, text, a, b, threads, *args, key=f"passwmr-{prefix}-{key}-{a}-{b}"
+            )
             pending[future.key] = (future, a, b)
             finished.add(future)
 
@@ -253,12 +295,12 @@ def _results(client, ready: runner.Plan, threads: int | None, in_flight: int | N
         for future, result in finished:
             _, a, b = pending[future.key]
             if future.status == "cancelled" or isinstance(result, BaseException):
-                raise _Lost(f"robots {a}..{b - 1}: the task was {future.status} ({_one_line(result)})")
+                raise _Lost(f"{kind.name} {a}..{b - 1}: the task was {future.status} ({_one_line(result)})")
             if future.status == "error":  # left in `pending`, so released below like the rest
                 _, exc, traceback = result
                 if isinstance(exc, distributed.KilledWorker):
                     raise PasswmrError(
-                        f"robots {a}..{b - 1}: workers kept dying while running this chunk ({exc}); "
+                        f"{kind.name} {a}..{b - 1}: workers kept dying while running this chunk ({exc}); "
                         "running out of memory is the usual cause: use a smaller --chunk or give "
                         "each worker more memory, then rerun to resume"
                     ) from None

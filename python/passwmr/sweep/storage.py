@@ -163,11 +163,34 @@ def digest(path: Path | Url) -> str:
 def publish(staged: Path | Url, final: Path | Url) -> None:
     """Make a staged file visible under its final name, atomically: a rename on a filesystem
     (same directory tree, so the same filesystem), a server-side copy on an object store (the
-    staged object is deleted with its attempt's folder afterwards)."""
-    if isinstance(staged, Url):
-        staged.fs.copy(staged.path, final.path)
-    else:
+    staged object is deleted with `discard` afterwards)."""
+    if not isinstance(staged, Url):
         os.replace(staged, final)
+    elif _is_s3(staged.fs):  # one CopyObject request (s3fs's copy asks for the size first)
+        bucket, key, _ = staged.fs.split_path(staged.path)
+        to_bucket, to_key, _ = staged.fs.split_path(final.path)
+        staged.fs.call_s3(
+            "copy_object", Bucket=to_bucket, Key=to_key, CopySource={"Bucket": bucket, "Key": key}
+        )
+        staged.fs.invalidate_cache(final.path)
+    else:
+        staged.fs.copy(staged.path, final.path)
+
+
+def discard(paths: list[Url]) -> None:
+    """Delete these objects (those a commit published); on S3 in one request, without listing."""
+    fs = paths[0].fs
+    if _is_s3(fs):
+        bucket = fs.split_path(paths[0].path)[0]
+        keys = [{"Key": fs.split_path(p.path)[1]} for p in paths]
+        fs.call_s3("delete_objects", Bucket=bucket, Delete={"Objects": keys, "Quiet": True})
+        fs.invalidate_cache()
+    else:
+        fs.rm([p.path for p in paths])
+
+
+def _is_s3(fs) -> bool:
+    return bool({"s3", "s3a"} & set(_protocols(fs))) and hasattr(fs, "call_s3")
 
 
 def move(source: Path | Url, target: Path | Url) -> None:
