@@ -114,6 +114,8 @@ def _free_port() -> int:
 
 
 def client_cost(args) -> None:
+    from passwmr.sweep import distributed as on_dask
+
     spec = default_spec(max(1, args.robots // 32 + 1))
     robots, switches = runner.simulate_chunk(spec, 0, args.robots, threads=None)
     print(f"one chunk of {args.robots} robots of sweeps/default.toml: {len(switches)} switch rows,"
@@ -134,20 +136,28 @@ def client_cost(args) -> None:
 
     # worker-side, a directory: the workers' staging is untimed, the client's commits timed
     store = _store(tmp / "shared", spec, run)
-    reports = _staged(store, robots, switches, meta, n, args.robots)
     t, cpu = time.perf_counter(), time.process_time()
-    for report in reports:
+    reports = _staged(store, robots, switches, meta, n, args.robots)
+    _line("what a worker adds to its task (Store.stage: encode + write + fsync)", t, cpu, n)
+    t, cpu = time.perf_counter(), time.process_time()
+    for report in reports[: n // 2]:
         store.commit(report)
-    _line("workers write, client commits (directory: md5 read + 2 renames)", t, cpu, n)
+    _line("workers write, client commits one at a time (directory: md5 + 2 renames)", t, cpu, n // 2)
+    t, cpu = time.perf_counter(), time.process_time()
+    on_dask.commit_all(store, reports[n // 2 :])
+    _line(f"  the same, {on_dask.COMMITTERS} commits at once (as a sweep does)", t, cpu, n - n // 2)
 
     with _moto(tmp / "moto.log") as log:
         store = _store("s3://scaling/run", spec, run)
         reports = _staged(store, robots, switches, meta, n, args.robots)
         before = log.stat().st_size
         t, cpu = time.perf_counter(), time.process_time()
-        for report in reports:
+        for report in reports[: n // 2]:
             store.commit(report)
-        _line("workers write, client commits (S3 on 127.0.0.1, moto)", t, cpu, n)
+        _line("workers write, client commits one at a time (S3 on 127.0.0.1, moto)", t, cpu, n // 2)
+        t, cpu = time.perf_counter(), time.process_time()
+        on_dask.commit_all(store, reports[n // 2 :])
+        _line(f"  the same, {on_dask.COMMITTERS} commits at once (as a sweep does)", t, cpu, n - n // 2)
         time.sleep(0.5)  # the server's log flushed
         with open(log, "rb") as f:
             f.seek(before)

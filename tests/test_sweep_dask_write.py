@@ -157,6 +157,31 @@ def test_commit_refuses_an_attempt_whose_bytes_differ_from_its_report(s3, refere
     assert not (store.root / dataset.STAGED / "attempt1").exists()
 
 
+def test_commits_run_several_at_once_and_stop_at_the_first_failure_with_none_left_running():
+    committed, at_once, running = [], [], set()
+
+    class Store:
+        def commit(self, report):
+            running.add(report["start"])
+            at_once.append(len(running))
+            time.sleep(0.02)
+            running.discard(report["start"])
+            if report["start"] == 6:
+                raise DamagedFileError("chunk 6: bad")
+            committed.append(report["start"])
+
+    done = []
+    on_dask.commit_all(Store(), ({"start": i} for i in range(6)), done.append, threads=3)
+    assert sorted(committed) == list(range(6)) and sorted(r["start"] for r in done) == sorted(committed)
+    assert max(at_once) == 3  # the waits overlap, up to `threads`
+    committed.clear()
+    with pytest.raises(DamagedFileError, match="chunk 6: bad"):
+        on_dask.commit_all(Store(), ({"start": i} for i in range(100)), threads=3)
+    after = len(committed)
+    time.sleep(0.1)
+    assert len(committed) == after < 20 and not running  # nothing commits once it has raised
+
+
 def test_the_lock_on_s3_refuses_a_second_run_and_is_taken_over_once_its_holder_stops_renewing(s3):
     root = storage.location(f"s3://{BUCKET}/locked")
     first = storage.Lease(root, lease=2.0).acquire()

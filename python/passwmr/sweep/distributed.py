@@ -243,19 +243,57 @@ def _write_all(kind: _Kind, ready, results, progress, stream) -> Store:
     store, total = ready.store, kind.total(ready)
     done = total - sum(kind.robots(ready, a, b) for a, b in ready.todo)
     bar = Progress(total, done, label=ready.spec.name, stream=stream) if progress else None
-    for a, b, payload in results:
-        if ready.lock is not None:
-            ready.lock.check()  # an object store's lease lost: another run may be writing now
-        if isinstance(payload, dict):
-            store.commit(payload)
-        else:
-            store.write(a, b, *payload, ready.meta)
+
+    def written(a: int, b: int) -> None:
         if bar:
             bar.update(kind.robots(ready, a, b))
+
+    def reports():
+        for a, b, payload in results:
+            if ready.lock is not None:
+                ready.lock.check()  # an object store's lease lost: another run may be writing now
+            if isinstance(payload, dict):
+                yield payload
+            else:  # the tables: written here, one at a time (encoding is CPU work, not waiting)
+                store.write(a, b, *payload, ready.meta)
+                written(a, b)
+
+    commit_all(store, reports(), lambda report: written(report["start"], report["stop"]))
     store.clean_staged()
     if bar:
         bar.close()
     return store
+
+
+COMMITTERS = 8  # commits at once: one on an object store is 5 requests, mostly waiting (docs/dask.md)
+
+
+def commit_all(store: Store, reports, done=lambda report: None, threads: int = COMMITTERS) -> None:
+    """`store.commit` each report as `reports` yields it, up to `threads` at once, calling
+    `done(report)` here after each. The first failure cancels the commits not yet started and is
+    raised once those running have ended, so nothing is written after this returns or raises."""
+    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+
+    with ThreadPoolExecutor(threads, thread_name_prefix="passwmr-commit") as pool:
+        running: dict = {}
+
+        def settle(block: bool) -> None:
+            finished, _ = wait(running, timeout=None if block else 0, return_when=FIRST_COMPLETED)
+            for future in finished:
+                report = running.pop(future)
+                future.result()
+                done(report)
+
+        try:
+            for report in reports:
+                running[pool.submit(store.commit, report)] = report
+                settle(block=len(running) >= 2 * threads)
+            while running:
+                settle(block=True)
+        except BaseException:
+            for future in running:
+                future.cancel()
+            raise
 
 
 def _shared(root) -> str:
