@@ -109,3 +109,10 @@ def test_an_interrupted_team_sweep_resumes_on_dask_or_locally(client, reference,
     assert done.returncode == 0, done.stderr
     assert {name: (out / "teams" / name).stat().st_mtime_ns for name in kept} == stamps  # kept, not rerun
     assert_same_teams(load(out), reference)
+
+
+def test_the_public_run_takes_a_team_spec_on_dask(client, reference, tmp_path):
+    import passwmr
+
+    got = passwmr.sweep.run(team.parse(TEAMS), tmp_path / "api", dask=client, chunk=CHUNK, progress=False)
+    assert_same_teams(got, reference)

@@ -121,9 +121,6 @@ def test_run_shows_a_progress_bar(tmp_path, capsys):
 def test_run_refuses_what_it_cannot_run(tmp_path):
     with pytest.raises(InvalidInputError, match="spec_or_path = int"):
         passwmr.sweep.run(3, tmp_path)
-    team = {"sweep": {"samples": 1}, "team": {"size": 2, "spread": 1.0}, "robots": {"theta0": 0.0}}
-    with pytest.raises(InvalidInputError, match="team sweeps run on this machine only"):
-        passwmr.sweep.run(team, tmp_path / "t", dask="local:1")
     with pytest.raises(InvalidInputError, match=r"sweep\.samples"):
         passwmr.sweep.Spec.from_dict({**SPEC, "sweep": {"samples": 0}})
 

@@ -121,8 +121,8 @@ def run(spec_or_path, out, *, progress: bool = True, threads: int | None = None,
         does not depend on it.
     dask : str, distributed.Client or None, default None
         Run the chunks as Dask tasks: "local:N" (a LocalCluster of N worker processes), a
-        scheduler address, a scheduler file, or a Client (needs ``pip install "passwmr[dask]"``;
-        robot sweeps only). The dataset is the same as without.
+        scheduler address, a scheduler file, or a Client (needs ``pip install "passwmr[dask]"``).
+        The dataset is the same as without.
     chunk : int or None
         Robots per chunk (default 1024), teams for a team sweep (64): the unit of resume and of
         writing. The dataset does not depend on it.
@@ -132,19 +132,16 @@ def run(spec_or_path, out, *, progress: bool = True, threads: int | None = None,
     Dataset or TeamDataset
         The same object as ``passwmr.load(out)``.
     """
-    from ..errors import InvalidInputError
     from . import team
 
     parsed = _spec(spec_or_path)
-    if isinstance(parsed, team.TeamSpec):
-        if dask is not None:
-            raise InvalidInputError(f"dask = {dask!r}: team sweeps run on this machine only; pass dask=None")
-        _run_teams(parsed, out, chunk=64 if chunk is None else chunk, threads=threads, progress=progress)
-    elif dask is not None:
+    if dask is not None:  # robots or teams: distributed.py picks the chunk's default by kind
         from . import distributed
 
-        distributed.run(parsed, out, dask, chunk=1024 if chunk is None else chunk,
-                        threads=1 if threads is None else threads, progress=progress)  # fmt: skip
+        distributed.run(parsed, out, dask, chunk=chunk, threads=1 if threads is None else threads,
+                        progress=progress)  # fmt: skip
+    elif isinstance(parsed, team.TeamSpec):
+        _run_teams(parsed, out, chunk=64 if chunk is None else chunk, threads=threads, progress=progress)
     else:
         _run_robots(parsed, out, chunk=1024 if chunk is None else chunk, threads=threads, progress=progress)
     return load(out)
