@@ -202,6 +202,12 @@ def test_the_lock_on_s3_refuses_a_second_run_and_is_taken_over_once_its_holder_s
     assert not first.path.exists()
 
 
+def test_a_bucket_that_does_not_exist_is_named_in_one_line(s3):
+    with pytest.raises(InvalidInputError, match=r"^s3://no-such-bucket/run: cannot write there \(") as info:
+        runner.run(parse(SPEC), "s3://no-such-bucket/run", chunk=CHUNK, progress=False)
+    assert "\n" not in str(info.value)
+
+
 def test_write_on_is_checked(tmp_path):
     with pytest.raises(InvalidInputError, match=r"^--write-on disk: expected client or workers$"):
         on_dask.run(parse(SPEC), tmp_path / "a", "local:1", write_on="disk", progress=False)

@@ -321,6 +321,10 @@ class Store:
                 got = digest(staged)
             except FileNotFoundError:
                 got = "nothing (missing)"
+            except OSError as exc:
+                raise PasswmrError(
+                    f"{staged}: cannot be read to commit it ({_line(exc)}); run again"
+                ) from None
             if got != report["md5"][folder.name]:
                 raise DamagedFileError(
                     f"{staged}: holds md5 {got}, its worker wrote {report['md5'][folder.name]};"

@@ -19,6 +19,7 @@ environment variables, ~/.aws, or AWS_ENDPOINT_URL for an S3-compatible server).
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import hashlib
 import os
 import socket
@@ -237,10 +238,10 @@ class Lease:
         fs, body = self.path.fs, self._body()
         try:
             out = fs.pipe_file(self.path.path, body, mode="create")
-        except FileNotFoundError as exc:
-            raise InvalidInputError(f"{self.root}: cannot write there ({_line(exc)})") from None
-        except OSError:  # 412: the lock exists; a dead holder's is taken over
-            out = self._take_over(body)
+        except OSError as exc:
+            if not _exists_already(exc):  # no such bucket, no credentials, ...
+                raise InvalidInputError(f"{self.root}: cannot write there ({_line(exc)})") from None
+            out = self._take_over(body)  # a dead holder's lock is taken over
         self.etag = _etag(out, self.path)
         self._thread = threading.Thread(target=self._renew, name="passwmr-lease", daemon=True)
         self._thread.start()
@@ -300,6 +301,11 @@ class Lease:
 
     def __exit__(self, *exc):
         self.release()
+
+
+def _exists_already(exc: OSError) -> bool:
+    """Whether a create-only put failed because the object exists (s3fs: 412 as EINVAL)."""
+    return isinstance(exc, FileExistsError) or exc.errno == errno.EINVAL or "412" in str(exc)
 
 
 def _etag(out, path: Url) -> str:
