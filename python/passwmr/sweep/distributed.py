@@ -6,9 +6,9 @@
 
 Where the parts are written is `write_on`:
 
-- "client" (the default for a local directory): workers compute chunks (`runner.simulate_chunk`,
-  or team.simulate_chunk for a team spec) and return the two tables; this process writes them
-  with the same plan and `Store.write` as a local run. A worker killed mid-sweep loses only
+- "client" (the default for a local directory): workers compute chunks (`engine.simulate_chunk`
+  of the spec's kind, robots or teams) and return the two tables; this process writes them with
+  the same `engine.plan` and `Store.write` as a local run. A worker killed mid-sweep loses only
   results it had not handed back; the scheduler reruns its tasks elsewhere, and since only the
   client writes, each part is written once, atomically.
 - "workers" (the default for a URL, e.g. s3://bucket/run; or a directory every worker sees):
@@ -37,16 +37,15 @@ import socket
 import sys
 import time
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import closing, contextmanager
-from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InvalidInputError, PasswmrError
-from . import runner, sampling
+from . import engine, runner, sampling
 from .dataset import Store
 from .progress import Progress
-from .spec import Spec, parse
+from .spec import Spec
 from .storage import Url, location
 
 LOCAL = "local:"
@@ -88,18 +87,17 @@ def run(
     write_on = default_write_on(out) if write_on is None else write_on
     if write_on not in WRITE_ON:
         raise InvalidInputError(f"--write-on {write_on}: expected {' or '.join(WRITE_ON)}")
-    kind = _kind(kind_of(spec))
-    chunk = kind.chunk if chunk is None else chunk
-    with kind.plan(spec, out, chunk=chunk) as ready:  # validated and locked before any cluster starts
+    kind = kind_of(spec)
+    with engine.plan(kind, spec, out, chunk=chunk) as ready:  # validated and locked before any cluster starts
         if not ready.todo:
-            return _write_all(kind, ready, iter(()), progress, stream)
+            return _write_all(ready, iter(()), progress, stream)
         try:
             with connect(cluster) as client:
                 task, args = (stage_chunk, (_shared(ready.store.root), ready.meta))
                 if write_on == "client":
                     task, args = compute_chunk, ()
                 with closing(_results(client, kind, ready, threads, in_flight, task, args)) as results:
-                    return _write_all(kind, ready, results, progress, stream)
+                    return _write_all(ready, results, progress, stream)
         except PasswmrError:
             raise
         except Exception as exc:  # the scheduler lost, the futures cancelled, the connection closed
@@ -167,86 +165,63 @@ def default_write_on(out) -> str:
     return "workers" if isinstance(location(out), Url) else "client"
 
 
-@dataclass(frozen=True)
-class _Kind:
-    """What this module needs of a kind of sweep (robots, teams): named, so that a task names it."""
+def kind_of(spec) -> engine.Kind:
+    """The engine's kind of a spec: teams for a team spec, else robots."""
+    from .team import TEAMS
+    from .team_spec import TeamSpec
 
-    name: str
-    chunk: int  # items per task by default
-    parse: Callable
-    plan: Callable  # (spec, out, chunk=) -> a Plan holding the lock
-    simulate: Callable  # (spec, start, stop, design, threads=) -> (items, switches)
-    design: Callable  # spec -> sampling.Design
-    store: Callable  # root -> Store
-    total: Callable  # plan -> robots of the sweep (the progress line counts robots)
-    robots: Callable  # (plan, start, stop) -> robots of items start..stop-1
+    return TEAMS if isinstance(spec, TeamSpec) else runner.ROBOTS
 
 
-def kind_of(spec) -> str:
-    from .team import TeamSpec
+def _kind(noun: str) -> engine.Kind:
+    """A kind by its noun, the name a task carries ("robots", "teams")."""
+    from .team import TEAMS
 
-    return "teams" if isinstance(spec, TeamSpec) else "robots"
-
-
-@functools.cache
-def _kind(name: str) -> _Kind:
-    if name == "teams":
-        from . import team
-        from .dataset import TeamStore
-
-        return _Kind(
-            "teams", 64, team.parse, team.plan, team.simulate_chunk,
-            lambda spec: sampling.Design(spec.design), TeamStore,
-            lambda plan: int(plan.sizes.sum()), lambda plan, a, b: plan.robots(a, b),
-        )  # fmt: skip
-    return _Kind(
-        "robots", 1024, parse, runner.plan, runner.simulate_chunk, sampling.Design, Store,
-        lambda plan: plan.spec.n_robots, lambda plan, a, b: b - a,
-    )  # fmt: skip
+    return TEAMS if noun == TEAMS.noun else runner.ROBOTS
 
 
-def compute_chunk(kind: str, text: str, start: int, stop: int, threads: int | None):
-    """The task when the client writes: the tables of items start..stop-1 of the spec of `kind` in
-    canonical TOML `text`, and what the client checks of the worker (its versions, its host)."""
-    spec, design = _design(kind, text)
-    tables = _kind(kind).simulate(spec, start, stop, design, threads=threads)
-    return tables, runner.versions(), socket.gethostname()
+def compute_chunk(noun: str, text: str, start: int, stop: int, threads: int | None):
+    """The task when the client writes: the tables of items start..stop-1 of the spec of kind `noun`
+    in canonical TOML `text`, and what the client checks of the worker (its versions, its host)."""
+    spec, design = _design(noun, text)
+    tables = engine.simulate_chunk(_kind(noun), spec, start, stop, design, threads=threads)
+    return tables, engine.versions(), socket.gethostname()
 
 
-def stage_chunk(kind: str, text: str, start: int, stop: int, threads: int | None, out: str, meta: dict):
+def stage_chunk(noun: str, text: str, start: int, stop: int, threads: int | None, out: str, meta: dict):
     """The task when workers write: compute the chunk, write it as a fresh attempt under
     `out`/.staged/ and return its report (Store.stage), with the worker's versions and host."""
-    spec, design = _design(kind, text)
-    items, switches = _kind(kind).simulate(spec, start, stop, design, threads=threads)
+    kind = _kind(noun)
+    spec, design = _design(noun, text)
+    items, switches = engine.simulate_chunk(kind, spec, start, stop, design, threads=threads)
     host = socket.gethostname()
     try:
-        report = _kind(kind).store(out).stage(start, stop, items, switches, meta, uuid.uuid4().hex)
+        report = kind.parts(out).stage(start, stop, items, switches, meta, uuid.uuid4().hex)
     except OSError as exc:  # no credentials, no such bucket, the shared directory not mounted here
         raise PasswmrError(
             f"a worker on {host} cannot write {out} ({type(exc).__name__}: {_one_line(exc)}); give every"
             " worker access to it, or use --write-on client"
         ) from None
-    return report, runner.versions(), host
+    return report, engine.versions(), host
 
 
 @functools.lru_cache(maxsize=4)
-def _design(kind: str, text: str) -> tuple[Spec, sampling.Design]:
+def _design(noun: str, text: str) -> tuple[Spec, sampling.Design]:
     # one Design per spec and worker process: the "lhs" method builds its whole hypercube once
-    spec = _kind(kind).parse(text)
-    return spec, _kind(kind).design(spec)
+    spec = _kind(noun).parse(text)
+    return spec, _kind(noun).design(spec)
 
 
-def _write_all(kind: _Kind, ready, results, progress, stream) -> Store:
+def _write_all(ready: engine.Plan, results, progress, stream) -> Store:
     """Write (the client's tables) or commit (the workers' reports) each chunk as it comes, with the
     progress line; then drop the attempts never reported (a worker that died after writing)."""
-    runner.report_moved(ready.moved, stream)
-    store, total = ready.store, kind.total(ready)
-    done = total - sum(kind.robots(ready, a, b) for a, b in ready.todo)
-    bar = Progress(total, done, label=ready.spec.name, stream=stream) if progress else None
+    engine.report_moved(ready.moved, stream)
+    store = ready.store
+    bar = Progress(ready.total, ready.done, label=ready.spec.name, stream=stream) if progress else None
 
     def written(a: int, b: int) -> None:
         if bar:
-            bar.update(kind.robots(ready, a, b))
+            bar.update(ready.robots(a, b))
 
     def reports():
         for a, b, payload in results:
@@ -301,7 +276,7 @@ def _shared(root) -> str:
     return str(root) if isinstance(root, Url) else str(Path(root).absolute())
 
 
-def _results(client, kind: _Kind, ready, threads: int | None, in_flight: int | None, task, args: tuple):
+def _results(client, kind: engine.Kind, ready: engine.Plan, threads, in_flight, task, args: tuple):
     """Yield (start, stop, payload) as tasks `task(kind, text, start, stop, threads, *args)` finish,
     keeping a bounded number in flight; every worker's versions are checked."""
     distributed = _distributed()
@@ -323,7 +298,7 @@ def _results(client, kind: _Kind, ready, threads: int | None, in_flight: int | N
                 return
             a, b = chunk
             future = client.submit(
-                task, kind.name, text, a, b, threads, *args, key=f"passwmr-{prefix}-{key}-{a}-{b}"
+                task, kind.noun, text, a, b, threads, *args, key=f"passwmr-{prefix}-{key}-{a}-{b}"
             )
             pending[future.key] = (future, a, b)
             finished.add(future)
@@ -333,12 +308,12 @@ def _results(client, kind: _Kind, ready, threads: int | None, in_flight: int | N
         for future, result in finished:
             _, a, b = pending[future.key]
             if future.status == "cancelled" or isinstance(result, BaseException):
-                raise _Lost(f"{kind.name} {a}..{b - 1}: the task was {future.status} ({_one_line(result)})")
+                raise _Lost(f"{kind.noun} {a}..{b - 1}: the task was {future.status} ({_one_line(result)})")
             if future.status == "error":  # left in `pending`, so released below like the rest
                 _, exc, traceback = result
                 if isinstance(exc, distributed.KilledWorker):
                     raise PasswmrError(
-                        f"{kind.name} {a}..{b - 1}: workers kept dying while running this chunk ({exc}); "
+                        f"{kind.noun} {a}..{b - 1}: workers kept dying while running this chunk ({exc}); "
                         "running out of memory is the usual cause: use a smaller --chunk or give "
                         "each worker more memory, then rerun to resume"
                     ) from None
