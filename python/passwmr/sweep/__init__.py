@@ -19,10 +19,11 @@ The modules, for developers:
     engine.py                   the kind-free engine: plan, resume, validation, the writer
     runner.py                   the robot kind (one row per robot); estimate.py, a sweep's size
     progress.py                 the progress line of the command line
-    distributed.py              the same chunks as Dask tasks (`passwmr sweep --dask`)
+    distributed.py              the same chunks as Dask tasks (`passwmr sweep --dask`), either kind
     team_spec.py, team_sampling.py, team.py, team_plots.py
                                 sweeps of teams (a spec with a [team] table, Sec. V): the team kind
     dataset.py                  the files on disk and reading them back
+    storage.py                  where they live: a directory or an fsspec URL (s3://...), its lock
     summarize.py, plots.py      reading results
 
 Submodules are imported on first use, so `import passwmr` stays light (pyarrow, scipy and
