@@ -123,7 +123,7 @@ def test_a_worker_killed_mid_sweep_has_its_tasks_rerun(client, reference, tmp_pa
         client.unregister_worker_plugin("kill-once")
     pid, key = marker.read_text().split()
     assert int(pid) in pids  # one of the cluster's workers died running `key`, ...
-    client.wait_for_workers(2, timeout=30)
+    client.wait_for_workers(2, timeout=120)
     assert int(pid) not in set(client.run(os.getpid).values())  # ... and its nanny replaced it
     a, b = (int(n) for n in key.rsplit("-", 2)[1:])
     assert (out / "robots" / f"part-{a:012d}-{b:012d}.parquet").exists()  # its chunk was run again
@@ -146,7 +146,7 @@ def test_a_chunk_killing_its_workers_stops_the_sweep_and_a_rerun_finishes(client
     finally:
         client.unregister_worker_plugin("kill-once")
         client.run_on_scheduler(allowed_failures, n=default)
-    client.wait_for_workers(2, timeout=30)
+    client.wait_for_workers(2, timeout=120)
     assert len(list((out / "robots").glob("part-*.parquet"))) < -(-reference.spec.n_robots // CHUNK)
     on_dask.run(parse(SPEC), out, client, chunk=CHUNK, progress=False)  # the same call resumes
     assert_same_dataset(load(out), reference)

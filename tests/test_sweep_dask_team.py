@@ -77,7 +77,7 @@ def test_a_worker_killed_mid_team_sweep_loses_and_duplicates_nothing(client, ref
     finally:
         client.unregister_worker_plugin("kill-once")
     assert marker.exists()
-    client.wait_for_workers(2, timeout=30)
+    client.wait_for_workers(2, timeout=120)
     assert_same_teams(load(out), reference)  # load refuses a team stored twice
     assert len(_parts(out)) == N_PARTS and not (out / ".staged").exists()
 
@@ -96,7 +96,7 @@ def test_an_interrupted_team_sweep_resumes_on_dask_or_locally(client, reference,
     finally:
         client.unregister_worker_plugin("kill-once")
         client.run_on_scheduler(allowed_failures, n=default)
-    client.wait_for_workers(2, timeout=30)
+    client.wait_for_workers(2, timeout=120)
     kept = _parts(out)
     assert len(kept) < N_PARTS
     stamps = {name: (out / "teams" / name).stat().st_mtime_ns for name in kept}

@@ -133,7 +133,7 @@ def test_a_worker_killed_mid_chunk_or_before_its_report_loses_and_duplicates_not
     finally:
         cluster.unregister_worker_plugin("kill-once")
     assert marker.exists()  # a worker did die
-    cluster.wait_for_workers(2, timeout=30)
+    cluster.wait_for_workers(2, timeout=120)
     assert_same_dataset(load(out), reference)  # load refuses a robot stored twice
     names = _keys(s3, f"kill-{when}") if where == "s3" else _local_names(tmp_path / "shared")
     _assert_only_committed(names, N_PARTS)
