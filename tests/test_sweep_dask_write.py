@@ -1,6 +1,7 @@
 """Workers write their own chunks (--write-on workers) to an S3 API served on 127.0.0.1 (moto) and to
 a shared directory: the dataset is the local run's, and nothing is lost or duplicated when a worker
 dies mid-chunk or between writing and reporting, or the client dies mid-sweep and is rerun."""
+# ruff: noqa: F811  (`scheduler`, the fixture of test_store_dask, is a test argument here)
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import time
 
 import pyarrow.parquet as pq
 import pytest
+from test_store_dask import scheduler  # noqa: F401  (a scheduler and a worker in processes of their own)
 from test_sweep_dask import CHUNK, RESUME, SPEC, KillOnce, assert_same_dataset
 
 from passwmr import InvalidInputError
@@ -257,3 +259,29 @@ def test_the_client_killed_mid_sweep_then_rerun_resumes_to_the_local_dataset(s3,
     names = _keys(s3, "resume") if where == "s3" else _local_names(tmp_path / "shared")
     names = [n for n in names if not n.startswith("damaged/")]  # a kill between the two moves
     _assert_only_committed(names, n_parts)
+
+
+def test_the_client_killed_while_its_scheduler_lives_then_rerun_against_it(scheduler, tmp_path):
+    """The scheduler may still run the dead client's tasks when the rerun plans (and cleans the
+    staging): the rerun's writing tasks are its own, so it never commits an attempt it removed."""
+    address, _ = scheduler
+    spec_file = tmp_path / "resume.toml"
+    spec_file.write_text(RESUME)
+    out = tmp_path / "shared"
+    command = [sys.executable, "-m", "passwmr.cli", "sweep", str(spec_file), "--out", str(out),
+               "--no-progress", "--chunk", str(CHUNK), "--dask", address, "--write-on", "workers"]  # fmt: skip
+    proc = subprocess.Popen(command, stderr=subprocess.DEVNULL)
+    store = dataset.Store(out)
+    deadline = time.monotonic() + 90
+    while len(store.finished()) < 2 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep finished before it could be killed; make RESUME larger"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = subprocess.run(command, capture_output=True, text=True)  # at once, the scheduler still busy
+    assert done.returncode == 0, done.stderr
+    whole = tmp_path / "whole"
+    runner.run(parse(RESUME), whole, chunk=100, progress=False)
+    assert_same_dataset(load(out), load(whole))
+    names = [n for n in _local_names(out) if not n.startswith("damaged/")]
+    _assert_only_committed(names, -(-parse(RESUME).n_robots // CHUNK))

@@ -22,11 +22,13 @@ Either way the dataset has a local run's layout and content, and with the client
 committed parts are kept and a rerun plans only the rest, as a local run does.
 
 Task keys are a function of the spec and the chunk ("passwmr-chunk-<spec hash>-<start>-<stop>"),
-so the dashboard names what runs, and two clients asking for one chunk at once share one task.
+so the dashboard names what runs, and two clients asking for one chunk at once share one task
+(a writing task's key also carries a token of its run: its attempt is that run's to commit).
 
-The results funnel through the client (no shared filesystem needed, but the client's bandwidth
-bounds the output rate); a bounded number of chunks is in flight, so its memory stays bounded too.
-dask and distributed are an optional extra, `pip install "passwmr[dask]"`.
+With the client writing, the results funnel through it (no shared filesystem needed, but its
+bandwidth bounds the output rate); a bounded number of chunks is in flight, so its memory stays
+bounded too. Where each mode stops scaling is measured in docs/dask.md. dask and distributed
+(and fsspec, s3fs for URLs) are an optional extra, `pip install "passwmr[dask]"`.
 """
 
 from __future__ import annotations
@@ -281,7 +283,10 @@ def _results(client, kind: engine.Kind, ready: engine.Plan, threads, in_flight, 
     keeping a bounded number in flight; every worker's versions are checked."""
     distributed = _distributed()
     text, key = ready.spec.to_toml(), spec_key(ready.spec)
-    prefix = "chunk" if task is compute_chunk else "write"  # distinct keys: two kinds of task
+    # Two clients asking for one chunk share its task when the client writes (the result is data).
+    # A writing task is this run's own: its attempt is staged for this run to commit, and a run
+    # before it (a killed client whose tasks the scheduler still holds) cleaned its staging away.
+    name = f"chunk-{key}" if task is compute_chunk else f"write-{key}-{uuid.uuid4().hex[:8]}"
     todo = iter(ready.todo)
     pending: dict[str, tuple[object, int, int]] = {}  # task key -> (future, start, stop)
     # with_results: the client fetches finished results in the background while it writes
@@ -297,9 +302,7 @@ def _results(client, kind: engine.Kind, ready: engine.Plan, threads, in_flight, 
             if chunk is None:
                 return
             a, b = chunk
-            future = client.submit(
-                task, kind.noun, text, a, b, threads, *args, key=f"passwmr-{prefix}-{key}-{a}-{b}"
-            )
+            future = client.submit(task, kind.noun, text, a, b, threads, *args, key=f"passwmr-{name}-{a}-{b}")
             pending[future.key] = (future, a, b)
             finished.add(future)
 
