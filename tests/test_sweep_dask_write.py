@@ -269,7 +269,8 @@ def test_the_client_killed_while_its_scheduler_lives_then_rerun_against_it(sched
     spec_file.write_text(RESUME)
     out = tmp_path / "shared"
     command = [sys.executable, "-m", "passwmr.cli", "sweep", str(spec_file), "--out", str(out),
-               "--no-progress", "--chunk", str(CHUNK), "--dask", address, "--write-on", "workers"]  # fmt: skip
+               "--no-progress", "--chunk", str(CHUNK), "--dask", address,
+               "--write-on", "workers"]  # fmt: skip
     proc = subprocess.Popen(command, stderr=subprocess.DEVNULL)
     store = dataset.Store(out)
     deadline = time.monotonic() + 90
