@@ -405,8 +405,9 @@ def test_the_command_line_runs_a_team_spec_and_draws_its_figures(tmp_path, capsy
     captured = capsys.readouterr()
     assert "32 teams (80 robots) = 2 draws (sobol) x 2 size x 2 replicates x 4 arms" in captured.err
     assert captured.out.startswith("team sweep teams: 32 of 32 teams")
-    assert cli.main(["sweep", str(spec_file), "--out", str(out), "--dask", "local:1"]) == 2
-    assert "team sweeps run on this machine only" in capsys.readouterr().err
+    # finished: the same command with --dask (team sweeps run on Dask too) has nothing left to run
+    assert cli.main(["sweep", str(spec_file), "--out", str(out), "--dask", "local:1"]) == 0
+    assert "teams 0 robots in " in capsys.readouterr().err
     paths = team.plot_all(load(out), tmp_path / "figs")
     assert [p.name for p in paths] == ["settled.png", "t_enter.png"]
     for path in paths:
