@@ -50,7 +50,7 @@ CHUNK = 16
 @pytest.fixture(scope="module")
 def client():
     with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster, distributed.Client(cluster) as client:  # fmt: skip
         yield client
 
@@ -87,17 +87,18 @@ def test_a_local_cluster_makes_the_local_dataset(client, reference, tmp_path):
 
 
 class KillOnce(distributed.WorkerPlugin):
-    """Kills its worker (SIGKILL) as the `nth` chunk task it was given starts executing, once in the
-    whole cluster (the marker file decides), and leaves the killed pid and task key in the marker."""
+    """Kills its worker (SIGKILL) as the `nth` chunk task it was given starts executing (or, with
+    when="memory", as it finishes, before the scheduler hears of it), once in the whole cluster (the
+    marker file decides), and leaves the killed pid and task key in the marker."""
 
-    def __init__(self, marker: str, nth: int):
-        self.marker, self.nth = marker, nth
+    def __init__(self, marker: str, nth: int, when: str = "executing"):
+        self.marker, self.nth, self.when = marker, nth, when
 
     def setup(self, worker):
         self.started = 0
 
     def transition(self, key, start, finish, **kwargs):
-        if finish != "executing" or not str(key).startswith("passwmr-chunk-"):
+        if finish != self.when or not str(key).startswith(("passwmr-chunk-", "passwmr-write-")):
             return
         self.started += 1
         if self.started != self.nth:
@@ -122,7 +123,7 @@ def test_a_worker_killed_mid_sweep_has_its_tasks_rerun(client, reference, tmp_pa
         client.unregister_worker_plugin("kill-once")
     pid, key = marker.read_text().split()
     assert int(pid) in pids  # one of the cluster's workers died running `key`, ...
-    client.wait_for_workers(2, timeout=30)
+    client.wait_for_workers(2, timeout=120)
     assert int(pid) not in set(client.run(os.getpid).values())  # ... and its nanny replaced it
     a, b = (int(n) for n in key.rsplit("-", 2)[1:])
     assert (out / "robots" / f"part-{a:012d}-{b:012d}.parquet").exists()  # its chunk was run again
@@ -145,7 +146,7 @@ def test_a_chunk_killing_its_workers_stops_the_sweep_and_a_rerun_finishes(client
     finally:
         client.unregister_worker_plugin("kill-once")
         client.run_on_scheduler(allowed_failures, n=default)
-    client.wait_for_workers(2, timeout=30)
+    client.wait_for_workers(2, timeout=120)
     assert len(list((out / "robots").glob("part-*.parquet"))) < -(-reference.spec.n_robots // CHUNK)
     on_dask.run(parse(SPEC), out, client, chunk=CHUNK, progress=False)  # the same call resumes
     assert_same_dataset(load(out), reference)

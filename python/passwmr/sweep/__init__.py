@@ -19,10 +19,11 @@ The modules, for developers:
     engine.py                   the kind-free engine: plan, resume, validation, the writer
     runner.py                   the robot kind (one row per robot); estimate.py, a sweep's size
     progress.py                 the progress line of the command line
-    distributed.py              the same chunks as Dask tasks (`passwmr sweep --dask`)
+    distributed.py              the same chunks as Dask tasks (`passwmr sweep --dask`), either kind
     team_spec.py, team_sampling.py, team.py, team_plots.py
                                 sweeps of teams (a spec with a [team] table, Sec. V): the team kind
     dataset.py                  the files on disk and reading them back
+    storage.py                  where they live: a directory or an fsspec URL (s3://...), its lock
     summarize.py, plots.py      reading results
 
 Submodules are imported on first use, so `import passwmr` stays light (pyarrow, scipy and
@@ -73,8 +74,9 @@ def load(root):
         `root` holds no sweep (no sweep.toml), or no chunk has finished yet.
     """
     from . import dataset
+    from .storage import location
 
-    kind = _kind_of_dir(Path(root))
+    kind = _kind_of_dir(location(root))  # a directory or an fsspec URL
     store = kind.parts(root)
     return kind.dataset(store.root, *dataset.read(store))
 
@@ -141,8 +143,8 @@ def run(spec_or_path, out, *, progress: bool = True, threads: int | None = None,
         does not depend on it.
     dask : str, distributed.Client or None, default None
         Run the chunks as Dask tasks: "local:N" (a LocalCluster of N worker processes), a
-        scheduler address, a scheduler file, or a Client (needs ``pip install "passwmr[dask]"``;
-        robot sweeps only). The dataset is the same as without.
+        scheduler address, a scheduler file, or a Client (needs ``pip install "passwmr[dask]"``).
+        The dataset is the same as without.
     chunk : int or None
         Robots per chunk (default: about 6.7e7 robot-steps, a power of two from 1024 to 65536
         robots; 1024 with `dask`), teams for a team sweep (64): the unit of resume and of writing.
@@ -153,19 +155,16 @@ def run(spec_or_path, out, *, progress: bool = True, threads: int | None = None,
     Dataset or TeamDataset
         The same object as ``passwmr.load(out)``.
     """
-    from ..errors import InvalidInputError
     from . import engine
     from .team_spec import TeamSpec
 
     parsed = _spec(spec_or_path)
     kind = _kind({"team": {}} if isinstance(parsed, TeamSpec) else {})
-    if dask is not None and isinstance(parsed, TeamSpec):
-        raise InvalidInputError(f"dask = {dask!r}: team sweeps run on this machine only; pass dask=None")
-    if dask is not None:
+    if dask is not None:  # robots or teams: distributed.py takes the kind's default chunk
         from . import distributed
 
-        distributed.run(parsed, out, dask, chunk=1024 if chunk is None else chunk,
-                        threads=1 if threads is None else threads, progress=progress)  # fmt: skip
+        distributed.run(parsed, out, dask, chunk=chunk, threads=1 if threads is None else threads,
+                        progress=progress)  # fmt: skip
         return load(out)
     with engine.plan(kind, parsed, out, chunk=chunk, threads=threads) as ready:
         bar = _bar(ready.total, ready.done, parsed.name) if progress else None
