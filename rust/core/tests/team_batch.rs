@@ -5,8 +5,9 @@ mod team_common;
 
 use std::sync::atomic::AtomicBool;
 
+use passwmr_core::Kernel;
 use passwmr_core::run::Status;
-use passwmr_core::team::{Graph, Team, TeamRun, run_teams};
+use passwmr_core::team::{Graph, Team, TeamRun, run_team, run_teams, run_teams_with};
 use passwmr_core::{Error, Settings, SupervisorKind};
 use team_common::{Row, Stream, random_team, settings, teams};
 
@@ -44,6 +45,33 @@ fn results_do_not_depend_on_the_thread_count() {
     assert_eq!(bits(&one), bits(&three));
     assert_eq!(bits(&one), bits(&global));
     assert!(one.iter().map(|r| r.outcome.n_switch).sum::<u64>() > 10);
+}
+
+#[test]
+fn a_team_runs_the_same_alone_in_any_pack_and_in_every_kernel() {
+    // Teams of 2..=6 robots share packs of SIMD lanes with teams of their size: a team's bits
+    // must not depend on its pack mates (alone, or among the batch's), nor on the kernel.
+    let mut s = settings(SupervisorKind::Theorem, 2e-3, 8.0);
+    s.record_every = Some(400);
+    let cancel = AtomicBool::new(false);
+    for graph in [Graph::Chain, Graph::Complete] {
+        let batch = random_teams(40, 17, &s, graph);
+        let bits = |runs: &[TeamRun]| format!("{runs:?}");
+        let packed = run_teams(&batch, &s, Some(2), &cancel).unwrap();
+        let alone: Vec<TeamRun> = batch
+            .iter()
+            .map(|t| run_team(t, &s, &cancel).unwrap())
+            .collect();
+        assert_eq!(bits(&packed), bits(&alone));
+        // the second half of the batch alone: other pack mates for every team
+        let half = run_teams(&batch[20..], &s, Some(1), &cancel).unwrap();
+        assert_eq!(bits(&packed[20..]), bits(&half));
+        for kernel in Kernel::available() {
+            let runs = run_teams_with(kernel, &batch, &s, Some(2), &cancel).unwrap();
+            assert_eq!(bits(&packed), bits(&runs), "kernel {}", kernel.name());
+        }
+        assert!(packed.iter().map(|r| r.outcome.n_switch).sum::<u64>() > 10);
+    }
 }
 
 #[test]

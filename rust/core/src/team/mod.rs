@@ -8,11 +8,12 @@
 pub mod batch;
 pub mod bounds;
 pub mod control;
+pub mod pack;
 pub mod params;
 pub mod potentials;
 pub mod run;
 
-pub use batch::run_teams;
+pub use batch::{run_team, run_teams, run_teams_with};
 pub use params::{TEAM_COLUMNS, TEAM_LEVEL, Team, teams_from_columns};
 pub use potentials::{Graph, Potentials};
-pub use run::{TeamOutcome, TeamRun, TeamSample, TeamSwitch, run_team};
+pub use run::{TeamOutcome, TeamRun, TeamSample, TeamSwitch};

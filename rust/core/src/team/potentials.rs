@@ -7,6 +7,8 @@
 
 use std::f64::consts::PI;
 
+use crate::real::Real;
+
 /// Which pairs of robots the springs join.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Graph {
@@ -33,36 +35,79 @@ impl Graph {
     }
 
     /// Row k of the graph Laplacian applied to q: sum over the neighbours j of k of (q_k - q_j),
-    /// so that d/dq_k of (1/2) sum_edges (q_i - q_j)^2 is this.
-    pub fn laplacian_row(self, q: &[f64], k: usize) -> f64 {
+    /// so that d/dq_k of (1/2) sum_edges (q_i - q_j)^2 is this. Generic over [`Real`]: one team,
+    /// or a pack of teams of one size in lanes (the same bits in every lane).
+    #[inline(always)]
+    pub fn laplacian_row<T: Real>(self, q: &[T], k: usize) -> T {
+        let zero = T::splat(0.0);
         match self {
             Self::Chain => {
-                let before = if k > 0 { q[k] - q[k - 1] } else { 0.0 };
+                let before = if k > 0 { q[k] - q[k - 1] } else { zero };
                 let after = if k + 1 < q.len() {
                     q[k] - q[k + 1]
                 } else {
-                    0.0
+                    zero
                 };
                 before + after
             }
-            Self::Complete => q
-                .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != k)
-                .map(|(_, &qj)| q[k] - qj)
-                .sum(),
+            Self::Complete => {
+                let mut total = zero;
+                for (j, &qj) in q.iter().enumerate() {
+                    if j != k {
+                        total += q[k] - qj;
+                    }
+                }
+                total
+            }
         }
     }
 
     /// sum over the edges (i, j), i < j, of term(i, j).
     fn edge_sum(self, n: usize, term: impl Fn(usize, usize) -> f64) -> f64 {
+        let mut total = 0.0;
         match self {
-            Self::Chain => (1..n).map(|j| term(j - 1, j)).sum(),
-            Self::Complete => (0..n)
-                .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-                .map(|(i, j)| term(i, j))
-                .sum(),
+            Self::Chain => {
+                for j in 1..n {
+                    total += term(j - 1, j);
+                }
+            }
+            Self::Complete => {
+                for i in 0..n {
+                    for j in i + 1..n {
+                        total += term(i, j);
+                    }
+                }
+            }
         }
+        total
+    }
+
+    /// sum_edges ||p_i - p_j||^2 of the positions (x, y). Loops, not [`Self::edge_sum`]: a
+    /// closure on the pack's hot path is compiled apart, without the kernel's SIMD instructions.
+    #[inline(always)]
+    pub fn position_springs<T: Real>(self, x: &[T], y: &[T]) -> T {
+        #[inline(always)]
+        fn spring<T: Real>(x: &[T], y: &[T], i: usize, j: usize) -> T {
+            let (dx, dy) = (x[i] - x[j], y[i] - y[j]);
+            dx * dx + dy * dy
+        }
+        let n = x.len();
+        let mut total = T::splat(0.0);
+        match self {
+            Self::Chain => {
+                for j in 1..n {
+                    total += spring(x, y, j - 1, j);
+                }
+            }
+            Self::Complete => {
+                for i in 0..n {
+                    for j in i + 1..n {
+                        total += spring(x, y, i, j);
+                    }
+                }
+            }
+        }
+        total
     }
 
     /// a_hi: the largest eigenvalue of the matrix A for which (1/2) sum_edges ||p_i - p_j||^2
@@ -87,19 +132,20 @@ pub struct Potentials {
 impl Potentials {
     /// phi_bar_v = k_v/2 sum_edges ||p_i - p_j||^2.
     pub fn phi_v(&self, x: &[f64], y: &[f64]) -> f64 {
-        let sum = self.graph.edge_sum(x.len(), |i, j| {
-            let (dx, dy) = (x[i] - x[j], y[i] - y[j]);
-            dx * dx + dy * dy
-        });
-        0.5 * self.k_v * sum
+        phi_v(self.graph, self.k_v, x, y)
     }
 
     /// (d phi_bar_v/dx_k, d phi_bar_v/dy_k), the terms of (16).
     pub fn grad_v(&self, x: &[f64], y: &[f64], k: usize) -> (f64, f64) {
         (
-            self.k_v * self.graph.laplacian_row(x, k),
-            self.k_v * self.graph.laplacian_row(y, k),
+            gradient(self.graph, self.k_v, x, k),
+            gradient(self.graph, self.k_v, y, k),
         )
+    }
+
+    /// d phi_bar_w / d theta_k, the term of (16).
+    pub fn grad_w(&self, theta: &[f64], k: usize) -> f64 {
+        gradient(self.graph, self.k_theta, theta, k)
     }
 
     /// phi_bar_w = k_theta/2 sum_edges (theta_i - theta_j)^2; angles are not wrapped, as in
@@ -111,11 +157,19 @@ impl Potentials {
         });
         0.5 * self.k_theta * sum
     }
+}
 
-    /// d phi_bar_w / d theta_k, the term of (16).
-    pub fn grad_w(&self, theta: &[f64], k: usize) -> f64 {
-        self.k_theta * self.graph.laplacian_row(theta, k)
-    }
+/// phi_bar_v = k_v/2 sum_edges ||p_i - p_j||^2, for one team or a pack (k_v per lane).
+#[inline(always)]
+pub fn phi_v<T: Real>(graph: Graph, k_v: T, x: &[T], y: &[T]) -> T {
+    T::splat(0.5) * k_v * graph.position_springs(x, y)
+}
+
+/// d/dq_k of gain/2 sum_edges (q_i - q_j)^2: gain times row k of the Laplacian, the terms of
+/// (16), for one team or a pack (a gain per lane).
+#[inline(always)]
+pub fn gradient<T: Real>(graph: Graph, gain: T, q: &[T], k: usize) -> T {
+    gain * graph.laplacian_row(q, k)
 }
 
 /// ||p_e||, the Euclidean norm of p_e in R^{2(n-1)}.
@@ -148,12 +202,17 @@ pub fn theta_e_norm(theta: &[f64]) -> f64 {
 /// distance to it is ||(x_e c + y_e s)||, the norm of the n - 1 projections.
 pub fn dist_to_t_sigma(x: &[f64], y: &[f64], theta_sigma: f64) -> f64 {
     let (sin, cos) = theta_sigma.sin_cos();
-    x.windows(2)
-        .zip(y.windows(2))
-        .map(|(x, y)| {
-            let p = (x[0] - x[1]) * cos + (y[0] - y[1]) * sin;
-            p * p
-        })
-        .sum::<f64>()
-        .sqrt()
+    dist_along(x, y, (cos, sin))
+}
+
+/// dist(p_e, T_sigma) given the unit normal (cos theta_sigma, sin theta_sigma), for one team
+/// or a pack (a normal per lane).
+#[inline(always)]
+pub fn dist_along<T: Real>(x: &[T], y: &[T], (cos, sin): (T, T)) -> T {
+    let mut total = T::splat(0.0);
+    for k in 1..x.len() {
+        let p = (x[k - 1] - x[k]) * cos + (y[k - 1] - y[k]) * sin;
+        total += p * p;
+    }
+    total.sqrt()
 }
