@@ -15,6 +15,7 @@ use crate::model::{Plant, State, THETA, V, W, X, Y};
 use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
 use crate::real::{Lanes, Real, sin_cos};
+use crate::sensor::PackSensor;
 use crate::sphere_world::SphereWorld;
 use crate::subnormal::flush_subnormals;
 use crate::supervisor::{Decision, PackSupervisor};
@@ -161,13 +162,6 @@ fn gather<const L: usize>(robots: &[Robot], f: impl Fn(&Robot) -> f64) -> Lanes<
 #[inline(always)]
 fn lane_state<const L: usize>(s: &State<Lanes<L>>, i: usize) -> State {
     State::from_fn(|j, _| s[j].0[i])
-}
-
-/// The pack's measurement error at measurement j of lane i, into lane i of `error`.
-fn measure<const L: usize>(error: &mut State<Lanes<L>>, robot: &Robot, i: usize, j: u64) {
-    for (c, n) in robot.sensor.error(j).into_iter().enumerate() {
-        error[c].0[i] = n;
-    }
 }
 
 /// Run up to L robots together over [0, t_end]; None if `cancel` was raised meanwhile.
@@ -329,10 +323,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         sampled: std::array::from_fn(|i| n_c[i] > 0),
         held: Vector2::from_element(Lanes::splat(0.0)),
     };
+    let sensors = PackSensor::<L>::new(std::array::from_fn(|i| robot(i).sensor));
     if options.noisy {
-        for i in 0..n {
-            measure(&mut drive.error, robot(i), i, 0);
-        }
+        sensors.measure(&mut drive.error, &[0; L], &std::array::from_fn(|i| i < n));
     }
     if options.sampled {
         drive.held = drive.control(&s, s[THETA].sin_cos());
@@ -373,10 +366,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             [true; L]
         };
         if options.noisy {
-            for i in (0..n).filter(|&i| instant[i]) {
-                let j = k.checked_div(n_c[i]).unwrap_or(k); // the measurement index
-                measure(&mut drive.error, robot(i), i, j);
-            }
+            let j = std::array::from_fn(|i| k.checked_div(n_c[i]).unwrap_or(k)); // the measurement index
+            let at = std::array::from_fn(|i| (i < n) & instant[i]);
+            sensors.measure(&mut drive.error, &j, &at);
         }
         let phi = potential.phi_v(s[X], s[Y]);
         let kappa_v = plant.kappa_v(s[V]);
