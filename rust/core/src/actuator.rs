@@ -3,7 +3,7 @@
 
 use nalgebra::Vector2;
 
-use crate::real::Real;
+use crate::real::{Lanes, Real};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wheels<T = f64> {
@@ -13,6 +13,18 @@ pub struct Wheels<T = f64> {
     pub c: T,
     /// The torque limit of each wheel; infinite for none.
     pub tau_max: T,
+}
+
+impl Wheels {
+    /// L robots' wheels in lanes, lane i's from `lane(i)`.
+    #[inline(always)]
+    pub fn gather<const L: usize>(lane: impl Fn(usize) -> Self) -> Wheels<Lanes<L>> {
+        Wheels {
+            r: Lanes::from_fn(|i| lane(i).r),
+            c: Lanes::from_fn(|i| lane(i).c),
+            tau_max: Lanes::from_fn(|i| lane(i).tau_max),
+        }
+    }
 }
 
 impl<T: Real> Wheels<T> {

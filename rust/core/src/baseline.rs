@@ -5,7 +5,7 @@
 use nalgebra::Vector2;
 
 use crate::model::{Plant, State, THETA, V, W, X, Y};
-use crate::real::Real;
+use crate::real::{Lanes, Real};
 
 /// Gains of the polar law (gamma, k, h of Aicardi et al.) and of the inner loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -14,6 +14,19 @@ pub struct PolarGains<T = f64> {
     pub k_alpha: T,
     pub k_beta: T,
     pub k_inner: T,
+}
+
+impl PolarGains {
+    /// L robots' gains in lanes, lane i's from `lane(i)`.
+    #[inline(always)]
+    pub fn gather<const L: usize>(lane: impl Fn(usize) -> Self) -> PolarGains<Lanes<L>> {
+        PolarGains {
+            k_rho: Lanes::from_fn(|i| lane(i).k_rho),
+            k_alpha: Lanes::from_fn(|i| lane(i).k_alpha),
+            k_beta: Lanes::from_fn(|i| lane(i).k_beta),
+            k_inner: Lanes::from_fn(|i| lane(i).k_inner),
+        }
+    }
 }
 
 /// The baseline controller: targets (x_d, y_d) with heading theta_d.

@@ -5,7 +5,7 @@ use nalgebra::Vector2;
 use crate::integrator::VectorField;
 use crate::model::{Plant, State, THETA, V, W, X, Y};
 use crate::potential::{Potential, Quadratic};
-use crate::real::Real;
+use crate::real::{Lanes, Real};
 
 /// Damping gains b, b_w and the heading spring k_w of (6).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -13,6 +13,18 @@ pub struct Gains<T = f64> {
     pub b: T,
     pub b_w: T,
     pub k_w: T,
+}
+
+impl Gains {
+    /// L robots' gains in lanes, lane i's from `lane(i)`.
+    #[inline(always)]
+    pub fn gather<const L: usize>(lane: impl Fn(usize) -> Self) -> Gains<Lanes<L>> {
+        Gains {
+            b: Lanes::from_fn(|i| lane(i).b),
+            b_w: Lanes::from_fn(|i| lane(i).b_w),
+            k_w: Lanes::from_fn(|i| lane(i).k_w),
+        }
+    }
 }
 
 /// Everything (6) needs; `decouple = false` drops its first (Coriolis-cancelling) term, so the

@@ -74,6 +74,21 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
         }
     }
 
+    /// Sampled lanes (of the first n) at their instants take the controller's output at s as
+    /// their new held input.
+    #[inline(always)]
+    pub fn resample(&mut self, s: &State<Lanes<L>>, instant: &[bool; L], n: usize) {
+        let due = |i: usize| self.sampled[i] && instant[i];
+        if !(0..n).any(due) {
+            return;
+        }
+        let u = self.control(s, s[THETA].sin_cos());
+        for i in (0..n).filter(|&i| due(i)) {
+            self.held[0].0[i] = u[0].0[i];
+            self.held[1].0[i] = u[1].0[i];
+        }
+    }
+
     /// The first RK4 stage, the input behind it (for the effort) and (sin, cos) of s's heading.
     #[inline(always)]
     pub fn first_stage(&self, s: &State<Lanes<L>>) -> FirstStage<L> {

@@ -3,9 +3,11 @@
 //! Theorem 1, fixed-step RK4, and a batch runner over many robots. No Python here.
 
 pub mod actuator;
+pub mod balance;
 pub mod baseline;
 pub mod batch;
 pub mod bounds;
+pub mod claims;
 pub mod control;
 pub mod drive;
 pub mod error;

@@ -4,7 +4,7 @@
 
 use nalgebra::{SVector, Vector2};
 
-use crate::real::Real;
+use crate::real::{Lanes, Real};
 
 /// (x, y, theta, v, w): position of the geometric centre, heading, forward and angular velocity.
 pub type State<T = f64> = SVector<T, 5>;
@@ -22,6 +22,18 @@ pub struct Plant<T = f64> {
     pub m: T,
     pub inertia: T,
     pub d: T,
+}
+
+impl Plant {
+    /// L plants in lanes, lane i's from `lane(i)`.
+    #[inline(always)]
+    pub fn gather<const L: usize>(lane: impl Fn(usize) -> Self) -> Plant<Lanes<L>> {
+        Plant {
+            m: Lanes::from_fn(|i| lane(i).m),
+            inertia: Lanes::from_fn(|i| lane(i).inertia),
+            d: Lanes::from_fn(|i| lane(i).d),
+        }
+    }
 }
 
 impl<T: Real> Plant<T> {

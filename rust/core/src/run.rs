@@ -1,17 +1,21 @@
 //! The closed-loop run of a pack of L robots stepped together in lanes: RK4 steps, the
 //! supervisor after each, and the measurements of Theorem 1's claims (docs/semantics.md is the
 //! contract). Lanes never mix, so a robot's result does not depend on L or on its pack mates.
+//! What varies lives outside the step loop: the laws (drive.rs), the supervisor
+//! (supervisor.rs), the claims (claims.rs) and the energy balance (balance.rs).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use nalgebra::Vector2;
 
 use crate::actuator::Wheels;
+use crate::balance::Balance;
 use crate::baseline::{PolarGains, PolarLaw};
+use crate::claims::{Claims, Switch};
 use crate::control::{ControlLaw, Gains};
 use crate::drive::{Drive, Options};
 use crate::integrator::rk4_step_from;
-use crate::model::{Plant, State, THETA, V, W, X, Y};
+use crate::model::{Plant, State, THETA, V, X, Y};
 use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
 use crate::real::{Lanes, Real, sin_cos};
@@ -19,16 +23,10 @@ use crate::sphere_world::SphereWorld;
 use crate::subnormal::flush_subnormals;
 use crate::supervisor::{Decision, PackSupervisor};
 
+pub use crate::balance::ENERGY_TOLERANCE;
+
 /// How often, in steps, a run looks at the cancel flag.
 const CANCEL_POLL: u64 = 4096;
-
-/// The energy balance's tolerance, relative to the energy at the start of the segment between
-/// switches (docs/semantics.md, "Energy balance"). Measured drifts (they fall as dt^4): the
-/// cross-check robots below 1e-11 at dt = 1e-3 and 2e-10 at 2e-3; the fig4 preset 2.5e-6 at
-/// 1e-3, 3.7e-5 at 2e-3, 1.1e-3 at 5e-3 (flagged) and 8.4 at 0.019 (34 switches instead of 36);
-/// the default sweep's stiffer robots up to 4.9e-5 at 1e-3.
-pub const ENERGY_TOLERANCE: f64 = 1e-3;
-
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
     Ok,
@@ -122,40 +120,16 @@ pub fn run_robot(robot: &Robot, settings: &Settings, cancel: &AtomicBool) -> Opt
     run_pack::<1>(std::slice::from_ref(robot), settings, cancel).map(|mut runs| runs.remove(0))
 }
 
-/// One robot's bookkeeping: what the supervisor did and what Theorem 1's claims measured.
-struct Books {
-    /// (cos, sin) of theta_1 and theta_2: the unit normals of M_1 and M_2.
-    normals: [(f64, f64); 2],
-    n_switch: u64,
-    n_switch_inside: u64,
-    t_last_switch: f64,
-    t_enter: f64,
-    phi_last_outside: f64,
-    phi_decreasing: bool,
-    premise_all: bool,
-    ratio_min: f64,
-    t_inaccurate: f64,
-    status: Status,
-    /// The state and the effort where a diverged or collided run stopped.
-    stopped_at: Option<(State, f64)>,
-    switches: Vec<SwitchRecord>,
-    trajectory: Vec<Sample>,
+/// Robot i of a pack; padding lanes (i >= the pack's robots) repeat robot 0.
+#[inline(always)]
+fn pad(robots: &[Robot], i: usize) -> &Robot {
+    robots.get(i).unwrap_or(&robots[0])
 }
 
-/// What the supervisor sees of one lane after a step.
-#[derive(Clone, Copy)]
-struct Look {
-    finite: bool,
-    now_inside: bool,
-    decision: Decision,
-    /// The energy balance's relative drift since the segment began.
-    drift: f64,
-}
-
-/// Gather one quantity of every robot of the pack into lanes (padding lanes repeat robot 0).
+/// Gather one quantity of every robot of the pack into lanes.
 #[inline(always)]
 fn gather<const L: usize>(robots: &[Robot], f: impl Fn(&Robot) -> f64) -> Lanes<L> {
-    Lanes::from_fn(|i| f(robots.get(i).unwrap_or(&robots[0])))
+    Lanes::from_fn(|i| f(pad(robots, i)))
 }
 
 #[inline(always)]
@@ -163,11 +137,15 @@ fn lane_state<const L: usize>(s: &State<Lanes<L>>, i: usize) -> State {
     State::from_fn(|j, _| s[j].0[i])
 }
 
-/// The pack's measurement error at measurement j of lane i, into lane i of `error`.
-fn measure<const L: usize>(error: &mut State<Lanes<L>>, robot: &Robot, i: usize, j: u64) {
-    for (c, n) in robot.sensor.error(j).into_iter().enumerate() {
-        error[c].0[i] = n;
-    }
+/// Lane i of a potential's value at the point (x, y).
+#[inline(always)]
+fn lane_at<const L: usize>(
+    f: impl Fn(Lanes<L>, Lanes<L>) -> Lanes<L>,
+    i: usize,
+    x: f64,
+    y: f64,
+) -> f64 {
+    f(Lanes::splat(x), Lanes::splat(y)).0[i]
 }
 
 /// Run up to L robots together over [0, t_end]; None if `cancel` was raised meanwhile.
@@ -192,10 +170,369 @@ pub fn run_pack<const L: usize>(
     }
 }
 
-/// Lane i of a potential's value at the point (x, y).
-#[inline(always)]
-fn at<const L: usize>(f: impl Fn(Lanes<L>, Lanes<L>) -> Lanes<L>, i: usize, x: f64, y: f64) -> f64 {
-    f(Lanes::splat(x), Lanes::splat(y)).0[i]
+/// The switching signal of each lane and what a step reads of it: theta_sigma and the unit
+/// normal (cos, sin) theta_sigma of M_sigma.
+struct Signal<const L: usize> {
+    sigma: [u8; L],
+    /// The step of the last switch (0 before any).
+    k_last: [u64; L],
+    /// Per lane, theta_1 and theta_2 and their normals, indexed by sigma - 1.
+    theta: [[f64; 2]; L],
+    normals: [[(f64, f64); 2]; L],
+    theta_sigma: Lanes<L>,
+    normal: (Lanes<L>, Lanes<L>),
+}
+
+impl<const L: usize> Signal<L> {
+    #[inline(always)]
+    fn new(robots: &[Robot]) -> Self {
+        let theta: [[f64; 2]; L] = std::array::from_fn(|i| pad(robots, i).theta);
+        let mut signal = Self {
+            sigma: std::array::from_fn(|i| pad(robots, i).sigma0),
+            k_last: [0; L],
+            theta,
+            normals: theta.map(|lane| {
+                lane.map(|theta| {
+                    let (sin, cos) = sin_cos(theta);
+                    (cos, sin)
+                })
+            }),
+            theta_sigma: Lanes::splat(0.0),
+            normal: (Lanes::splat(0.0), Lanes::splat(0.0)),
+        };
+        (0..L).for_each(|i| signal.point(i));
+        signal
+    }
+
+    /// Lane i's theta_sigma and normal, from its sigma.
+    #[inline(always)]
+    fn point(&mut self, i: usize) {
+        let j = usize::from(self.sigma[i] - 1);
+        self.theta_sigma.0[i] = self.theta[i][j];
+        (self.normal.0.0[i], self.normal.1.0[i]) = self.normals[i][j];
+    }
+
+    /// Lane i switches at step k.
+    #[inline(always)]
+    fn flip(&mut self, i: usize, k: u64) {
+        self.sigma[i] = 3 - self.sigma[i];
+        self.k_last[i] = k;
+        self.point(i);
+    }
+}
+
+/// What a run reads of its pack and never changes.
+struct Pack<'a, const L: usize, P> {
+    robots: &'a [Robot],
+    /// The pack's robots; lanes n..L are padding and never report.
+    n: usize,
+    dt: f64,
+    potential: P,
+    plant: Plant<Lanes<L>>,
+    estimate: Plant<Lanes<L>>,
+    supervisor: PackSupervisor<L>,
+    /// Condition 1)'s threshold with the true mass (Theorem 1's premise).
+    kappa_max_true: [f64; L],
+    /// The control period in steps (0: continuous).
+    n_c: [u64; L],
+    options: Options,
+    /// Some robot's controller model differs from its plant.
+    mismatched: bool,
+}
+
+/// What a step measures of the pack's state: phi_v, kappa_v and dist((x, y), M_sigma) of the
+/// true state (for the claims), and what the supervisor sees (the measured state, m_hat).
+struct Measures<const L: usize> {
+    phi: Lanes<L>,
+    kappa_v: Lanes<L>,
+    dist: Lanes<L>,
+    seen: (Lanes<L>, Lanes<L>, Lanes<L>),
+    clearance: Lanes<L>,
+}
+
+/// Step k's end: its time, the pack's state and what was measured of it.
+struct At<'a, const L: usize> {
+    k: u64,
+    t: f64,
+    s: &'a State<Lanes<L>>,
+    m: Measures<L>,
+}
+
+/// What the run sees of one lane after a step.
+#[derive(Clone, Copy)]
+struct Look {
+    /// Finite and in the free space; a lane's run ends at its first state that is not.
+    finite: bool,
+    now_inside: bool,
+    decision: Decision,
+    /// The supervisor switches this lane now (at a measurement instant, under the law (6)).
+    switch: bool,
+    /// The energy balance's relative drift since the segment began.
+    drift: f64,
+}
+
+impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
+    /// Measurement instants: every step, or every n_c steps where the control is sampled.
+    #[inline(always)]
+    fn instants(&self, k: u64) -> [bool; L] {
+        if self.options.sampled {
+            std::array::from_fn(|i| self.n_c[i] == 0 || k % self.n_c[i] == 0)
+        } else {
+            [true; L]
+        }
+    }
+
+    /// The measurement error of each lane at its instants of step k, into `error`.
+    #[inline(always)]
+    fn measure(&self, error: &mut State<Lanes<L>>, instant: &[bool; L], k: u64) {
+        for i in (0..self.n).filter(|&i| instant[i]) {
+            let j = k.checked_div(self.n_c[i]).unwrap_or(k); // the measurement index
+            for (c, e) in self.robots[i].sensor.error(j).into_iter().enumerate() {
+                error[c].0[i] = e;
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn measures(
+        &self,
+        s: &State<Lanes<L>>,
+        error: &State<Lanes<L>>,
+        normal: (Lanes<L>, Lanes<L>),
+    ) -> Measures<L> {
+        let potential = &self.potential;
+        let phi = potential.phi_v(s[X], s[Y]);
+        let kappa_v = self.plant.kappa_v(s[V]);
+        let dist = potential.dist_along(s[X], s[Y], normal);
+        let seen = if self.options.noisy {
+            let y = s + error;
+            let dist_seen = potential.dist_along(y[X], y[Y], normal);
+            let phi_seen = potential.phi_v(y[X], y[Y]);
+            (phi_seen, self.estimate.kappa_v(y[V]), dist_seen)
+        } else if self.mismatched {
+            (phi, self.estimate.kappa_v(s[V]), dist)
+        } else {
+            (phi, kappa_v, dist)
+        };
+        Measures {
+            phi,
+            kappa_v,
+            dist,
+            seen,
+            clearance: potential.clearance(s[X], s[Y]),
+        }
+    }
+
+    /// Lane i after step k.
+    #[inline(always)]
+    fn look(&self, i: usize, k: u64, s: &State<Lanes<L>>, m: &Measures<L>, step: &Step<L>) -> Look {
+        let sv = self.supervisor.lane(i);
+        let sigma = step.signal.sigma[i];
+        // lane i only: copying the tuple of lanes out would cost a copy per lane (measured)
+        let (phi, kappa, dist) = (m.seen.0.0[i], m.seen.1.0[i], m.seen.2.0[i]);
+        let decision = sv.decide(k - step.signal.k_last[i], sigma, phi, kappa, dist);
+        Look {
+            finite: s
+                .iter()
+                .fold(m.clearance.0[i] > 0.0, |f, c| f & c.0[i].is_finite()),
+            now_inside: m.phi.0[i] <= sv.level,
+            decision,
+            switch: decision.switch & step.instant[i] & !self.options.polar,
+            drift: step.drift[i],
+        }
+    }
+
+    /// Conditions 1)-2) on the true state with the true mass (Theorem 1's premise) at lane i.
+    #[inline(always)]
+    fn premise(&self, i: usize, m: &Measures<L>, decision: Decision) -> bool {
+        if self.options.noisy || self.mismatched {
+            (m.kappa_v.0[i] <= self.kappa_max_true[i]) & (m.dist.0[i] <= self.supervisor.delta_m[i])
+        } else {
+            decision.premise
+        }
+    }
+
+    /// A trajectory's point of lane i.
+    #[inline(always)]
+    fn sample(&self, i: usize, k: u64, s: State, sigma: u8) -> Sample {
+        Sample {
+            k,
+            t: k as f64 * self.dt,
+            state: s,
+            sigma,
+            phi: lane_at(|x, y| self.potential.phi_v(x, y), i, s[X], s[Y]),
+            kappa_v: self.robots[i].plant.kappa_v(s[V]),
+        }
+    }
+}
+
+/// What the run carries from step to step besides the state, per lane.
+struct Step<const L: usize> {
+    signal: Signal<L>,
+    balance: Balance<L>,
+    claims: [Claims<SwitchRecord>; L],
+    /// The lane's run has ended (diverged or collided), or it is padding.
+    done: [bool; L],
+    /// Where a diverged or collided lane stopped: its status, state and effort.
+    stopped: [Option<(Status, State, f64)>; L],
+    trajectories: Vec<Vec<Sample>>,
+    /// This step's measurement instants, and each lane's drift of the balance.
+    instant: [bool; L],
+    drift: [f64; L],
+}
+
+impl<const L: usize> Step<L> {
+    /// Lane i after step k, off the common path: it switches, stops, crosses the boundary of
+    /// L_{delta_o^2} or breaks the energy balance.
+    #[inline(always)]
+    fn attend<P: Potential<Lanes<L>>>(
+        &mut self,
+        pack: &Pack<'_, L, P>,
+        i: usize,
+        at: &At<'_, L>,
+        look: Look,
+        effort: f64,
+    ) {
+        let t = at.t;
+        if !look.finite {
+            let state = lane_state(at.s, i);
+            let lost = state.iter().any(|c| !c.is_finite());
+            let status = if lost {
+                Status::Diverged
+            } else {
+                Status::Collided
+            };
+            // the effort so far includes this last step
+            self.stopped[i] = Some((status, state, effort));
+            self.done[i] = true;
+            return;
+        }
+        self.claims[i].on_step(t, look.now_inside);
+        if self.balance.breaking(i, look.drift) {
+            self.balance.breaks(i, t);
+        }
+        if look.switch {
+            self.switch(pack, i, at, pack.premise(i, &at.m, look.decision));
+        }
+    }
+
+    /// Lane i switches at step k: the new signal, a new segment of the balance, and what the
+    /// claims and the log keep of the switch.
+    #[inline(always)]
+    fn switch<P: Potential<Lanes<L>>>(
+        &mut self,
+        pack: &Pack<'_, L, P>,
+        i: usize,
+        at: &At<'_, L>,
+        premise: bool,
+    ) {
+        let At { k, t, s, ref m } = *at;
+        let (x, y) = (s[X].0[i], s[Y].0[i]);
+        let (phi, kappa_v, dist) = (m.phi.0[i], m.kappa_v.0[i], m.dist.0[i]);
+        let signal = &mut self.signal;
+        signal.flip(i, k);
+        let energy = self.balance.energy(s, m.kappa_v, m.phi, signal.theta_sigma);
+        self.balance.rebase(i, energy.0[i]);
+        let normal = signal.normals[i][usize::from(signal.sigma[i] - 1)];
+        let new = (Lanes::splat(normal.0), Lanes::splat(normal.1));
+        let dist_new = lane_at(|x, y| pack.potential.dist_along(x, y, new), i, x, y);
+        let ratio = dist_new / phi.sqrt();
+        let sigma = signal.sigma[i];
+        let seen = Switch {
+            t,
+            phi,
+            ratio,
+            premise,
+        };
+        self.claims[i].on_switch(seen, |n| SwitchRecord {
+            i: n,
+            k,
+            t,
+            sigma,
+            x,
+            y,
+            phi,
+            kappa_v,
+            dist,
+            ratio,
+            premise,
+        });
+    }
+
+    /// The state of every running lane at step k, into its trajectory.
+    #[inline(always)]
+    fn record<P: Potential<Lanes<L>>>(
+        &mut self,
+        pack: &Pack<'_, L, P>,
+        k: u64,
+        s: &State<Lanes<L>>,
+    ) {
+        for i in (0..pack.n).filter(|&i| !self.done[i]) {
+            let point = pack.sample(i, k, lane_state(s, i), self.signal.sigma[i]);
+            self.trajectories[i].push(point);
+        }
+    }
+
+    /// Each robot's run, from the final state and effort of the pack.
+    #[inline(always)]
+    fn finish<P: Potential<Lanes<L>>>(
+        self,
+        pack: &Pack<'_, L, P>,
+        s: &State<Lanes<L>>,
+        effort: Lanes<L>,
+    ) -> Vec<RobotRun> {
+        let Step {
+            signal,
+            balance,
+            claims,
+            stopped,
+            trajectories,
+            ..
+        } = self;
+        claims
+            .into_iter()
+            .zip(trajectories)
+            .take(pack.n)
+            .enumerate()
+            .map(|(i, (claims, trajectory))| {
+                let r = &pack.robots[i];
+                let (energy_drift, t_inaccurate) = balance.summary(i);
+                let (status, state, effort) = stopped[i].unwrap_or_else(|| {
+                    let status = if t_inaccurate.is_nan() {
+                        Status::Ok
+                    } else {
+                        Status::Inaccurate
+                    };
+                    (status, lane_state(s, i), effort.0[i])
+                });
+                let (verdict, switches) = claims.finish(status);
+                let outcome = Outcome {
+                    state,
+                    sigma: signal.sigma[i],
+                    phi: lane_at(|x, y| pack.potential.phi_v(x, y), i, state[X], state[Y]),
+                    kappa_v: r.plant.kappa_v(state[V]),
+                    n_switch: verdict.n_switch,
+                    n_switch_inside: verdict.n_switch_inside,
+                    t_last_switch: verdict.t_last_switch,
+                    t_enter: verdict.t_enter,
+                    c_m: r.c_m,
+                    kappa_max: pack.supervisor.kappa_max[i],
+                    phi_decreasing: verdict.phi_decreasing,
+                    premise_all: verdict.premise_all,
+                    ratio_min: verdict.ratio_min,
+                    effort,
+                    energy_drift,
+                    t_inaccurate,
+                    status,
+                };
+                RobotRun {
+                    outcome,
+                    switches,
+                    trajectory,
+                }
+            })
+            .collect()
+    }
 }
 
 #[inline(always)]
@@ -205,47 +542,26 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
     settings: &Settings,
     cancel: &AtomicBool,
 ) -> Option<Vec<RobotRun>> {
-    let n = robots.len().min(L);
-    let robot = |i: usize| robots.get(i).unwrap_or(&robots[0]);
+    let robot = |i: usize| pad(robots, i);
     let dt = settings.dt;
-    let plant = Plant {
-        m: gather(robots, |r| r.plant.m),
-        inertia: gather(robots, |r| r.plant.inertia),
-        d: gather(robots, |r| r.plant.d),
-    };
-    let estimate = Plant {
-        m: gather(robots, |r| r.estimate.m),
-        inertia: gather(robots, |r| r.estimate.inertia),
-        d: gather(robots, |r| r.estimate.d),
-    };
+    let plant = Plant::gather(|i| robot(i).plant);
+    let estimate = Plant::gather(|i| robot(i).estimate);
+    let gains = Gains::gather(|i| robot(i).gains);
     let law = ControlLaw {
         plant,
         estimate,
-        gains: Gains {
-            b: gather(robots, |r| r.gains.b),
-            b_w: gather(robots, |r| r.gains.b_w),
-            k_w: gather(robots, |r| r.gains.k_w),
-        },
+        gains,
         potential,
         decouple: settings.decouple,
     };
     let baseline = PolarLaw {
-        gains: PolarGains {
-            k_rho: gather(robots, |r| r.polar.k_rho),
-            k_alpha: gather(robots, |r| r.polar.k_alpha),
-            k_beta: gather(robots, |r| r.polar.k_beta),
-            k_inner: gather(robots, |r| r.polar.k_inner),
-        },
+        gains: PolarGains::gather(|i| robot(i).polar),
         estimate,
         x_d: gather(robots, |r| r.potential.x_d),
         y_d: gather(robots, |r| r.potential.y_d),
         theta_d: gather(robots, |r| r.theta[0]),
     };
-    let wheels = Wheels {
-        r: gather(robots, |r| r.wheels.r),
-        c: gather(robots, |r| r.wheels.c),
-        tau_max: gather(robots, |r| r.wheels.tau_max),
-    };
+    let wheels = Wheels::gather(|i| robot(i).wheels);
     let polar = settings.controller == Controller::Polar;
     let n_c: [u64; L] = std::array::from_fn(|i| robot(i).n_c);
     let options = Options {
@@ -254,104 +570,66 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         saturating: robots.iter().any(|r| r.wheels.tau_max.is_finite()),
         polar,
     };
-    let mismatched = robots.iter().any(|r| r.estimate != r.plant);
+    let pack = Pack {
+        robots,
+        n: robots.len().min(L),
+        dt,
+        potential,
+        plant,
+        estimate,
+        supervisor: PackSupervisor::<L>::new(std::array::from_fn(|i| {
+            robot(i).supervisor(settings.supervisor, dt)
+        })),
+        kappa_max_true: std::array::from_fn(|i| robot(i).kappa_max()),
+        n_c,
+        options,
+        mismatched: robots.iter().any(|r| r.estimate != r.plant),
+    };
     let mut s: State<Lanes<L>> = State::from_fn(|j, _| gather(robots, |r| r.initial[j]));
-
-    // What the step loop reads and writes every step, per lane.
-    let supervisor = PackSupervisor::<L>::new(std::array::from_fn(|i| {
-        robot(i).supervisor(settings.supervisor, dt)
-    }));
-    let kappa_max_true: [f64; L] = std::array::from_fn(|i| robot(i).kappa_max());
-    let mut sigma: [u8; L] = std::array::from_fn(|i| robot(i).sigma0);
-    let mut k_last = [0u64; L];
-    let phi0 = potential.phi_v(s[X], s[Y]);
-    let mut inside: [bool; L] = std::array::from_fn(|i| phi0.0[i] <= supervisor.level[i]);
-    let mut done: [bool; L] = std::array::from_fn(|i| i >= n); // padding lanes never report
-    let mut books: Vec<Books> = (0..L)
-        .map(|i| {
-            let normal = |theta: f64| {
-                let (sin, cos) = sin_cos(theta);
-                (cos, sin)
-            };
-            Books {
-                normals: [normal(robot(i).theta[0]), normal(robot(i).theta[1])],
-                n_switch: 0,
-                n_switch_inside: 0,
-                t_last_switch: f64::NAN,
-                t_enter: if inside[i] { 0.0 } else { f64::NAN },
-                phi_last_outside: f64::INFINITY,
-                phi_decreasing: true,
-                premise_all: true,
-                ratio_min: f64::NAN,
-                t_inaccurate: f64::NAN,
-                status: Status::Ok,
-                stopped_at: None,
-                switches: Vec::new(),
-                trajectory: Vec::new(),
-            }
-        })
-        .collect();
-    let normal_of = |books: &[Books], i: usize, sigma: u8| books[i].normals[usize::from(sigma - 1)];
-    let mut theta_sigma = Lanes::<L>::from_fn(|i| robot(i).theta_sigma(sigma[i]));
-    let mut normal_cos = Lanes::<L>::from_fn(|i| normal_of(&books, i, sigma[i]).0);
-    let mut normal_sin = Lanes::<L>::from_fn(|i| normal_of(&books, i, sigma[i]).1);
-
-    // The energy balance: between switches kappa + phi_v + k_w/2 (theta - theta_sigma)^2 plus
-    // what the damping dissipated is constant (passivity (3) under (6), with or without the
-    // decoupling term and with any estimates in it). Noise, saturation, sampled control and the
-    // baseline change the input, so their lanes are not checked.
+    let signal = Signal::<L>::new(robots);
     let checked: [bool; L] = std::array::from_fn(|i| {
         let r = robot(i);
         !polar && r.n_c == 0 && !r.sensor.is_noisy() && !r.wheels.tau_max.is_finite()
     });
-    let k_w = gather(robots, |r| r.gains.k_w);
-    // E from the kappa_v and phi_v the step computes anyway
-    let energy = |s: &State<Lanes<L>>, kappa_v: Lanes<L>, phi: Lanes<L>, theta_sigma: Lanes<L>| {
-        let e = s[THETA] - theta_sigma;
-        kappa_v + plant.inertia * s[W] * s[W] * 0.5 + phi + k_w * e * e * 0.5
+    let phi0 = potential.phi_v(s[X], s[Y]);
+    let mut balance = Balance::new(plant.inertia, gains.k_w, checked);
+    let e0 = balance.energy(&s, plant.kappa_v(s[V]), phi0, signal.theta_sigma);
+    (0..L).for_each(|i| balance.rebase(i, e0.0[i]));
+    let mut step = Step {
+        signal,
+        balance,
+        claims: std::array::from_fn(|i| {
+            Claims::new(phi0.0[i] <= pack.supervisor.level[i], settings.log_switches)
+        }),
+        done: std::array::from_fn(|i| i >= pack.n),
+        stopped: [None; L],
+        trajectories: vec![Vec::new(); L],
+        instant: [true; L],
+        drift: [0.0; L],
     };
-    let mut dissipated = Lanes::<L>::splat(0.0);
-    let e0 = energy(&s, plant.kappa_v(s[V]), phi0, theta_sigma);
-    // per segment: the balance's value at its start, and 1 / the energy then
-    let mut balance = e0;
-    let inverse = |e: f64| if e > 0.0 { 1.0 / e } else { 0.0 };
-    let mut per_energy: [f64; L] = std::array::from_fn(|i| inverse(e0.0[i]));
-    let mut drift_max = [0.0f64; L];
-    let mut broken = [false; L];
-
     let mut drive = Drive {
         law: &law,
         baseline: &baseline,
         wheels: &wheels,
         options,
-        theta_sigma,
+        theta_sigma: step.signal.theta_sigma,
         error: State::from_element(Lanes::splat(0.0)),
         sampled: std::array::from_fn(|i| n_c[i] > 0),
         held: Vector2::from_element(Lanes::splat(0.0)),
     };
     if options.noisy {
-        for i in 0..n {
-            measure(&mut drive.error, robot(i), i, 0);
-        }
+        pack.measure(&mut drive.error, &[true; L], 0);
     }
     if options.sampled {
         drive.held = drive.control(&s, s[THETA].sin_cos());
     }
-
-    let record = |i: usize, k: u64, s: State, sigma: u8| Sample {
-        k,
-        t: k as f64 * dt,
-        state: s,
-        sigma,
-        phi: at(|x, y| potential.phi_v(x, y), i, s[X], s[Y]),
-        kappa_v: robot(i).plant.kappa_v(s[V]),
+    let recording = |k: u64| {
+        settings
+            .record_every
+            .is_some_and(|every| k % every as u64 == 0)
     };
-    if settings.record_every.is_some() {
-        for i in 0..n {
-            books[i]
-                .trajectory
-                .push(record(i, 0, lane_state(&s, i), sigma[i]));
-        }
+    if recording(0) {
+        step.record(&pack, 0, &s);
     }
 
     let mut effort = Lanes::<L>::splat(0.0);
@@ -359,227 +637,57 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         if k % CANCEL_POLL == 0 && cancel.load(Ordering::Relaxed) {
             return None;
         }
-        drive.theta_sigma = theta_sigma;
+        drive.theta_sigma = step.signal.theta_sigma;
         let (k1, u1, heading) = drive.first_stage(&s);
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
         let (next, lost) = rk4_step_from(&drive, &s, heading, k1, dt);
         s = next;
-        dissipated += lost;
-
-        // Measurement instants: every step, or every n_c steps where the control is sampled.
-        let instant: [bool; L] = if options.sampled {
-            std::array::from_fn(|i| n_c[i] == 0 || k % n_c[i] == 0)
-        } else {
-            [true; L]
-        };
+        step.balance.dissipated += lost;
+        step.instant = pack.instants(k);
         if options.noisy {
-            for i in (0..n).filter(|&i| instant[i]) {
-                let j = k.checked_div(n_c[i]).unwrap_or(k); // the measurement index
-                measure(&mut drive.error, robot(i), i, j);
-            }
+            pack.measure(&mut drive.error, &step.instant, k);
         }
-        let phi = potential.phi_v(s[X], s[Y]);
-        let kappa_v = plant.kappa_v(s[V]);
-        let dist = potential.dist_along(s[X], s[Y], (normal_cos, normal_sin));
-        // What the supervisor sees: the measured state, and kappa_v with m_hat.
-        let (phi_seen, kappa_seen, dist_seen) = if options.noisy {
-            let y = s + drive.error;
-            let seen = potential.dist_along(y[X], y[Y], (normal_cos, normal_sin));
-            (potential.phi_v(y[X], y[Y]), estimate.kappa_v(y[V]), seen)
-        } else {
-            (
-                phi,
-                if mismatched {
-                    estimate.kappa_v(s[V])
-                } else {
-                    kappa_v
-                },
-                dist,
-            )
-        };
+        let m = pack.measures(&s, &drive.error, step.signal.normal);
+        let energy = step
+            .balance
+            .energy(&s, m.kappa_v, m.phi, step.signal.theta_sigma);
+        step.drift = step.balance.drift(energy);
 
-        // The common case is branch-free over the lanes; a lane that switches, stops being
-        // finite or crosses the boundary of L_{delta_o^2} takes the slow path below.
-        let clearance = potential.clearance(s[X], s[Y]);
-        let drift = energy(&s, kappa_v, phi, theta_sigma) + dissipated - balance;
-        let look = |i: usize| Look {
-            // not finite, or not in the free space: a collision ends the run like a divergence
-            finite: s
-                .iter()
-                .fold(clearance.0[i] > 0.0, |f, c| f & c.0[i].is_finite()),
-            now_inside: phi.0[i] <= supervisor.level[i],
-            decision: supervisor.lane(i).decide(
-                k - k_last[i],
-                sigma[i],
-                phi_seen.0[i],
-                kappa_seen.0[i],
-                dist_seen.0[i],
-            ),
-            drift: drift.0[i].abs() * per_energy[i],
-        };
+        // The common case is branch-free over the lanes; a lane that switches, stops, crosses
+        // the boundary of L_{delta_o^2} or breaks the balance takes the slow path.
         let mut attention = false;
         for i in 0..L {
-            let l = look(i);
-            let switch = l.decision.switch & instant[i] & !polar;
-            // a lane's run ends at its first non-finite or collided state: not counted
-            let counted = !done[i] & l.finite;
-            // a plain select, not f64::max (whose NaN rule costs a compare and a blend more)
-            drift_max[i] = if counted & (l.drift > drift_max[i]) {
-                l.drift
-            } else {
-                drift_max[i]
-            };
-            let breaks = counted & checked[i] & !broken[i] & (l.drift > ENERGY_TOLERANCE);
-            attention |= !done[i] & (switch | !l.finite | (l.now_inside != inside[i]) | breaks);
+            let look = pack.look(i, k, &s, &m, &step);
+            let running = !step.done[i];
+            let breaks = step.balance.track(i, running & look.finite, look.drift);
+            let crossed = look.now_inside != step.claims[i].inside();
+            attention |= running & (look.switch | !look.finite | crossed | breaks);
         }
         if attention {
-            let t = k as f64 * dt;
-            let looks: [Look; L] = std::array::from_fn(look);
-            for i in 0..n {
-                if done[i] {
-                    continue;
-                }
-                let b = &mut books[i];
-                let Look {
-                    finite,
-                    now_inside,
-                    decision,
-                    drift,
-                } = looks[i];
-                let switch = decision.switch & instant[i] & !polar;
-                // Conditions 1)-2) on the true state with the true mass (Theorem 1's premise).
-                let premise = if options.noisy || mismatched {
-                    (kappa_v.0[i] <= kappa_max_true[i]) & (dist.0[i] <= supervisor.delta_m[i])
-                } else {
-                    decision.premise
-                };
-                if !finite {
-                    let lost = lane_state(&s, i).iter().any(|c| !c.is_finite());
-                    b.status = if lost {
-                        Status::Diverged
-                    } else {
-                        Status::Collided
-                    };
-                    // the effort so far includes this last step
-                    b.stopped_at = Some((lane_state(&s, i), effort.0[i]));
-                    done[i] = true;
-                    continue;
-                }
-                if now_inside != inside[i] {
-                    inside[i] = now_inside;
-                    b.t_enter = if inside[i] { t } else { f64::NAN };
-                }
-                if checked[i] & !broken[i] & (drift > ENERGY_TOLERANCE) {
-                    broken[i] = true;
-                    b.t_inaccurate = t;
-                }
-                if switch {
-                    let (x, y) = (s[X].0[i], s[Y].0[i]);
-                    sigma[i] = 3 - sigma[i];
-                    k_last[i] = k;
-                    let normal = b.normals[usize::from(sigma[i] - 1)];
-                    theta_sigma.0[i] = robot(i).theta_sigma(sigma[i]);
-                    (normal_cos.0[i], normal_sin.0[i]) = normal;
-                    // a new segment of the balance, with the new signal's potential
-                    let e = energy(&s, kappa_v, phi, theta_sigma).0[i];
-                    balance.0[i] = e + dissipated.0[i];
-                    per_energy[i] = inverse(e);
-                    b.n_switch += 1;
-                    b.t_last_switch = t;
-                    b.premise_all &= premise;
-                    let new = (Lanes::splat(normal.0), Lanes::splat(normal.1));
-                    let dist_new = at(|x, y| potential.dist_along(x, y, new), i, x, y);
-                    let ratio = dist_new / phi.0[i].sqrt();
-                    if inside[i] {
-                        b.n_switch_inside += 1;
-                    } else {
-                        b.phi_decreasing &= phi.0[i] < b.phi_last_outside;
-                        b.phi_last_outside = phi.0[i];
-                        b.ratio_min = b.ratio_min.min(ratio);
-                    }
-                    if b.switches.len() < settings.log_switches {
-                        b.switches.push(SwitchRecord {
-                            i: b.n_switch,
-                            k,
-                            t,
-                            sigma: sigma[i],
-                            x,
-                            y,
-                            phi: phi.0[i],
-                            kappa_v: kappa_v.0[i],
-                            dist: dist.0[i],
-                            ratio,
-                            premise,
-                        });
-                    }
+            let looks: [Look; L] = std::array::from_fn(|i| pack.look(i, k, &s, &m, &step));
+            let at = At {
+                k,
+                t: k as f64 * dt,
+                s: &s,
+                m,
+            };
+            for (i, &look) in looks.iter().enumerate().take(pack.n) {
+                if !step.done[i] {
+                    step.attend(&pack, i, &at, look, effort.0[i]);
                 }
             }
-            if done.iter().all(|&d| d) {
+            if step.done.iter().all(|&d| d) {
                 break;
             }
         }
         // Sampled lanes take a new input at their instants, after the supervisor.
-        if options.sampled && (0..n).any(|i| drive.sampled[i] && instant[i]) {
-            drive.theta_sigma = theta_sigma;
-            let u = drive.control(&s, s[THETA].sin_cos());
-            for i in (0..n).filter(|&i| drive.sampled[i] && instant[i]) {
-                drive.held[0].0[i] = u[0].0[i];
-                drive.held[1].0[i] = u[1].0[i];
-            }
+        if options.sampled {
+            drive.theta_sigma = step.signal.theta_sigma;
+            drive.resample(&s, &step.instant, pack.n);
         }
-        if settings
-            .record_every
-            .is_some_and(|every| k % every as u64 == 0)
-        {
-            for i in (0..n).filter(|&i| !done[i]) {
-                books[i]
-                    .trajectory
-                    .push(record(i, k, lane_state(&s, i), sigma[i]));
-            }
+        if recording(k) {
+            step.record(&pack, k, &s);
         }
     }
-
-    let runs = books
-        .into_iter()
-        .take(n)
-        .enumerate()
-        .map(|(i, b)| {
-            let r = robot(i);
-            let (state, effort) = b
-                .stopped_at
-                .unwrap_or_else(|| (lane_state(&s, i), effort.0[i]));
-            let outcome = Outcome {
-                state,
-                sigma: sigma[i],
-                phi: at(|x, y| potential.phi_v(x, y), i, state[X], state[Y]),
-                kappa_v: r.plant.kappa_v(state[V]),
-                n_switch: b.n_switch,
-                n_switch_inside: b.n_switch_inside,
-                t_last_switch: b.t_last_switch,
-                t_enter: if b.status == Status::Ok {
-                    b.t_enter
-                } else {
-                    f64::NAN
-                },
-                c_m: r.c_m,
-                kappa_max: supervisor.kappa_max[i],
-                phi_decreasing: b.phi_decreasing,
-                premise_all: b.premise_all,
-                ratio_min: b.ratio_min,
-                effort,
-                energy_drift: if checked[i] { drift_max[i] } else { f64::NAN },
-                t_inaccurate: b.t_inaccurate,
-                status: match b.status {
-                    Status::Ok if broken[i] => Status::Inaccurate,
-                    other => other,
-                },
-            };
-            RobotRun {
-                outcome,
-                switches: b.switches,
-                trajectory: b.trajectory,
-            }
-        })
-        .collect();
-    Some(runs)
+    Some(step.finish(&pack, &s, effort))
 }
