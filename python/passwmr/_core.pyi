@@ -5,6 +5,8 @@ import numpy.typing as npt
 
 __all__ = [
     "COLUMNS",
+    "CONTROLLERS",
+    "SUPERVISORS",
     "TEAM_COLUMNS",
     "__version__",
     "_after_fork",
@@ -16,6 +18,8 @@ __all__ = [
 ]
 
 COLUMNS: list[str]
+CONTROLLERS: list[str]
+SUPERVISORS: list[str]
 TEAM_COLUMNS: list[str]
 __version__: str
 

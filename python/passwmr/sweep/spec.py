@@ -39,6 +39,7 @@ except ModuleNotFoundError:  # Python 3.10
 
 import numpy as np
 
+from .. import _core
 from .._robots import COLUMNS, REQUIRED
 from .._simulate import MAX_STEPS
 from .._world import SphereWorld
@@ -46,8 +47,8 @@ from ..errors import InvalidInputError
 from .distributions import Distribution, Entry, Fixed, Grid, number, parse_entry
 
 METHODS = ("random", "sobol", "lhs", "grid")
-SUPERVISORS = ("theorem", "dwell")
-CONTROLLERS = ("switching", "polar")
+SUPERVISORS = tuple(_core.SUPERVISORS)  # the names, listed once by the core
+CONTROLLERS = tuple(_core.CONTROLLERS)
 NO_SUPERVISOR = "none"  # the supervisor column of a baseline arm
 POSITION = ("radius", "bearing")  # polar initial position about (x_d, y_d)
 INITIAL = ("x0", "y0", "theta0", "v0", "w0", "sigma0", *POSITION)

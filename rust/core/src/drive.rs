@@ -9,7 +9,7 @@ use crate::actuator::Wheels;
 use crate::baseline::PolarLaw;
 use crate::control::ControlLaw;
 use crate::integrator::HeadingField;
-use crate::model::{State, THETA, V, W};
+use crate::model::{Plant, State, THETA, V, W};
 use crate::potential::Potential;
 use crate::real::{Lanes, Real, turn};
 
@@ -19,14 +19,50 @@ pub struct Options {
     pub noisy: bool,
     pub sampled: bool,
     pub saturating: bool,
-    pub polar: bool,
+}
+
+/// The controller of a pack: only the chosen law is built (one arm per
+/// [`crate::controller::Controller`]).
+#[derive(Debug, Clone, Copy)]
+pub enum Law<'a, const L: usize, P> {
+    Switching(&'a ControlLaw<Lanes<L>, P>),
+    Polar(&'a PolarLaw<Lanes<L>>),
+}
+
+impl<const L: usize, P: Potential<Lanes<L>>> Law<'_, L, P> {
+    /// u = (u_v, u_w) at the measured state y, whose heading is `heading` = (sin, cos).
+    #[inline(always)]
+    fn u(
+        &self,
+        y: &State<Lanes<L>>,
+        theta_sigma: Lanes<L>,
+        heading: (Lanes<L>, Lanes<L>),
+    ) -> Vector2<Lanes<L>> {
+        match self {
+            Law::Switching(law) => law.u_with(y, theta_sigma, heading),
+            Law::Polar(law) => law.u(y),
+        }
+    }
+
+    /// The dissipation rate of the law's damping, which the energy balance integrates; the
+    /// baseline's lanes are not checked, so it has none to report.
+    #[inline(always)]
+    fn rate(&self, z: &State<Lanes<L>>) -> Lanes<L> {
+        match self {
+            Law::Switching(law) => {
+                let g = &law.gains;
+                g.b * z[V] * z[V] + g.b_w * z[W] * z[W]
+            }
+            Law::Polar(_) => Lanes::splat(0.0),
+        }
+    }
 }
 
 /// The closed loop of a pack over one RK4 step.
 #[derive(Debug, Clone, Copy)]
 pub struct Drive<'a, const L: usize, P> {
-    pub law: &'a ControlLaw<Lanes<L>, P>,
-    pub baseline: &'a PolarLaw<Lanes<L>>,
+    pub plant: Plant<Lanes<L>>,
+    pub law: Law<'a, L, P>,
     pub wheels: &'a Wheels<Lanes<L>>,
     pub options: Options,
     pub theta_sigma: Lanes<L>,
@@ -50,11 +86,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
         } else {
             (*z, heading)
         };
-        let u = if self.options.polar {
-            self.baseline.u(&measured)
-        } else {
-            self.law.u_with(&measured, self.theta_sigma, seen)
-        };
+        let u = self.law.u(&measured, self.theta_sigma, seen);
         if self.options.saturating {
             self.wheels.saturate(u)
         } else {
@@ -94,7 +126,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
     pub fn first_stage(&self, s: &State<Lanes<L>>) -> FirstStage<L> {
         let heading = s[THETA].sin_cos();
         let u = self.input(s, heading);
-        (self.law.plant.derivative_with(s, u, heading), u, heading)
+        (self.plant.derivative_with(s, u, heading), u, heading)
     }
 }
 
@@ -105,13 +137,12 @@ impl<const L: usize, P: Potential<Lanes<L>>> HeadingField<Lanes<L>> for Drive<'_
     #[inline(always)]
     fn eval_with(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> State<Lanes<L>> {
         let u = self.input(z, heading);
-        self.law.plant.derivative_with(z, u, heading)
+        self.plant.derivative_with(z, u, heading)
     }
 
     /// The dissipation b v^2 + b_w w^2 of (6)'s damping: what (10) and its w twin lose.
     #[inline(always)]
     fn rate(&self, z: &State<Lanes<L>>) -> Lanes<L> {
-        let g = &self.law.gains;
-        g.b * z[V] * z[V] + g.b_w * z[W] * z[W]
+        self.law.rate(z)
     }
 }

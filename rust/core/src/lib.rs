@@ -9,6 +9,7 @@ pub mod batch;
 pub mod bounds;
 pub mod claims;
 pub mod control;
+pub mod controller;
 pub mod drive;
 pub mod error;
 pub mod integrator;

@@ -4,6 +4,7 @@ use crate::actuator::Wheels;
 use crate::baseline::PolarGains;
 use crate::bounds::{cm_bound, kappa_max};
 use crate::control::{ControlLaw, Gains};
+pub use crate::controller::Controller;
 use crate::error::Error;
 use crate::model::{Plant, State};
 use crate::potential::Potential;
@@ -90,25 +91,6 @@ const NON_NEGATIVE: [&str; 10] = [
 ];
 /// Columns where NaN means "the default of the model" (c_m: the bound (15); hats: the truth).
 const NAN_ALLOWED: [&str; 4] = ["c_m", "m_hat", "inertia_hat", "d_hat"];
-
-/// Which controller drives the robots.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Controller {
-    /// The passivity-based switching law (6) with its supervisor.
-    Switching,
-    /// The baseline: the polar posture law with an inner velocity loop (baseline.rs).
-    Polar,
-}
-
-impl Controller {
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "switching" => Some(Self::Switching),
-            "polar" => Some(Self::Polar),
-            _ => None,
-        }
-    }
-}
 
 /// Run-wide settings of a batch.
 #[derive(Debug, Clone, PartialEq)]

@@ -13,7 +13,7 @@ use crate::balance::Balance;
 use crate::baseline::{PolarGains, PolarLaw};
 use crate::claims::{Claims, Switch};
 use crate::control::{ControlLaw, Gains};
-use crate::drive::{Drive, Options};
+use crate::drive::{Drive, Law, Options};
 use crate::integrator::rk4_step_from;
 use crate::model::{Plant, State, THETA, V, X, Y};
 use crate::params::{Controller, Robot, Settings};
@@ -236,6 +236,8 @@ struct Pack<'a, const L: usize, P> {
     /// The control period in steps (0: continuous).
     n_c: [u64; L],
     options: Options,
+    /// The controller runs the supervisor (the baseline does not).
+    supervised: bool,
     /// Some robot's controller model differs from its plant.
     mismatched: bool,
 }
@@ -265,7 +267,8 @@ struct Look {
     finite: bool,
     now_inside: bool,
     decision: Decision,
-    /// The supervisor switches this lane now (at a measurement instant, under the law (6)).
+    /// The supervisor switches this lane now (at a measurement instant, under a supervised
+    /// controller).
     switch: bool,
     /// The energy balance's relative drift since the segment began.
     drift: f64,
@@ -337,7 +340,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
                 .fold(m.clearance.0[i] > 0.0, |f, c| f & c.0[i].is_finite()),
             now_inside: m.phi.0[i] <= sv.level,
             decision,
-            switch: decision.switch & step.instant[i] & !self.options.polar,
+            switch: decision.switch & step.instant[i] & self.supervised,
             drift: step.drift[i],
         }
     }
@@ -547,28 +550,37 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
     let plant = Plant::gather(|i| robot(i).plant);
     let estimate = Plant::gather(|i| robot(i).estimate);
     let gains = Gains::gather(|i| robot(i).gains);
-    let law = ControlLaw {
-        plant,
-        estimate,
-        gains,
-        potential,
-        decouple: settings.decouple,
-    };
-    let baseline = PolarLaw {
-        gains: PolarGains::gather(|i| robot(i).polar),
-        estimate,
-        x_d: gather(robots, |r| r.potential.x_d),
-        y_d: gather(robots, |r| r.potential.y_d),
-        theta_d: gather(robots, |r| r.theta[0]),
+    // only the chosen law is built
+    let (switching, baseline);
+    let law = match settings.controller {
+        Controller::Switching => {
+            switching = ControlLaw {
+                plant,
+                estimate,
+                gains,
+                potential,
+                decouple: settings.decouple,
+            };
+            Law::Switching(&switching)
+        }
+        Controller::Polar => {
+            baseline = PolarLaw {
+                gains: PolarGains::gather(|i| robot(i).polar),
+                estimate,
+                x_d: gather(robots, |r| r.potential.x_d),
+                y_d: gather(robots, |r| r.potential.y_d),
+                theta_d: gather(robots, |r| r.theta[0]),
+            };
+            Law::Polar(&baseline)
+        }
     };
     let wheels = Wheels::gather(|i| robot(i).wheels);
-    let polar = settings.controller == Controller::Polar;
+    let supervised = settings.controller.supervised();
     let n_c: [u64; L] = std::array::from_fn(|i| robot(i).n_c);
     let options = Options {
         noisy: robots.iter().any(|r| r.sensor.is_noisy()),
         sampled: n_c.iter().any(|&p| p > 0),
         saturating: robots.iter().any(|r| r.wheels.tau_max.is_finite()),
-        polar,
     };
     let pack = Pack {
         robots,
@@ -583,13 +595,14 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         kappa_max_true: std::array::from_fn(|i| robot(i).kappa_max()),
         n_c,
         options,
+        supervised,
         mismatched: robots.iter().any(|r| r.estimate != r.plant),
     };
     let mut s: State<Lanes<L>> = State::from_fn(|j, _| gather(robots, |r| r.initial[j]));
     let signal = Signal::<L>::new(robots);
     let checked: [bool; L] = std::array::from_fn(|i| {
         let r = robot(i);
-        !polar && r.n_c == 0 && !r.sensor.is_noisy() && !r.wheels.tau_max.is_finite()
+        supervised && r.n_c == 0 && !r.sensor.is_noisy() && !r.wheels.tau_max.is_finite()
     });
     let phi0 = potential.phi_v(s[X], s[Y]);
     let mut balance = Balance::new(plant.inertia, gains.k_w, checked);
@@ -608,8 +621,8 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         drift: [0.0; L],
     };
     let mut drive = Drive {
-        law: &law,
-        baseline: &baseline,
+        plant,
+        law,
         wheels: &wheels,
         options,
         theta_sigma: step.signal.theta_sigma,

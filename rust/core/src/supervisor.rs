@@ -11,12 +11,23 @@ pub enum SupervisorKind {
 }
 
 impl SupervisorKind {
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "theorem" => Some(Self::Theorem),
-            "dwell" => Some(Self::Dwell),
-            _ => None,
+    /// Every rule, in the order their names are listed (exported to Python once, by the binding).
+    pub const ALL: [SupervisorKind; 2] = [SupervisorKind::Theorem, SupervisorKind::Dwell];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SupervisorKind::Theorem => "theorem",
+            SupervisorKind::Dwell => "dwell",
         }
+    }
+
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The names of [`SupervisorKind::ALL`].
+    pub fn names() -> Vec<&'static str> {
+        Self::ALL.map(Self::name).to_vec()
     }
 }
 

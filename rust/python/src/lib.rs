@@ -43,6 +43,12 @@ fn positive(name: &'static str, value: Option<i64>) -> Result<Option<usize>, Err
     }
 }
 
+/// `"a" or "b"`: the names a setting accepts, as its error lists them.
+fn one_of(names: &[&str]) -> String {
+    let quoted: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
+    quoted.join(" or ")
+}
+
 /// The run-wide settings, and the thread count (None: all cores).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn parse_settings(
@@ -57,7 +63,7 @@ pub(crate) fn parse_settings(
     let kind = SupervisorKind::parse(supervisor).ok_or_else(|| Error::InvalidSetting {
         name: "supervisor",
         value: format!("{supervisor:?}"),
-        reason: "expected \"theorem\" or \"dwell\"".into(),
+        reason: format!("expected {}", one_of(&SupervisorKind::names())),
     })?;
     let settings = Settings {
         dt,
@@ -143,7 +149,7 @@ fn settings_of(
             Controller::parse(controller).ok_or_else(|| Error::InvalidSetting {
                 name: "controller",
                 value: format!("{controller:?}"),
-                reason: "expected \"switching\" or \"polar\"".into(),
+                reason: format!("expected {}", one_of(&Controller::names())),
             })?;
         Ok((settings, threads))
     }))
@@ -375,6 +381,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_after_fork, m)?)?;
     team::register(m)?;
     m.add("COLUMNS", COLUMNS.to_vec())?;
+    // the names of the controllers and supervisors, listed once (by the core)
+    m.add("CONTROLLERS", Controller::names())?;
+    m.add("SUPERVISORS", SupervisorKind::names())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
