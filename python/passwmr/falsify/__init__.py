@@ -1,0 +1,19 @@
+"""Falsification of Theorem 1: a search for hypothesis-holding robots that break one of its claims.
+
+    result = passwmr.falsify("sweeps/falsification/box-a.toml", claim="phi_decreasing", budget=1000)
+    result.found, result.first               # a counterexample?, simulations to the first
+    result.counterexamples                   # one row per violating robot: simulate() reproduces it
+    result.search                            # every robot evaluated, with its margins
+
+The modules: box.py (the spec's sampled columns as a unit cube), margins.py (a signed margin per
+claim, docs/semantics.md "Margins"), evaluate.py (a batch through the core), search.py (CMA-ES with
+restarts, and random sampling), shrink.py (a simpler counterexample), run.py (the loop and the
+files). docs/falsification.md is the guide.
+"""
+
+from __future__ import annotations
+
+from .margins import CLAIMS, MARGINS, margins
+from .run import Falsification, falsify
+
+__all__ = ["CLAIMS", "MARGINS", "Falsification", "falsify", "margins"]
