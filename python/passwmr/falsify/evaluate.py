@@ -83,9 +83,12 @@ def _fill_defaults(frame: pd.DataFrame, inputs: dict) -> pd.DataFrame:
 def _hypothesis_slack(summary: pd.DataFrame, box: Box) -> np.ndarray:
     """c_m delta_o / (factor delta_m) - 1: >= 0 where the paper's c_m delta_o >> delta_m holds."""
     with np.errstate(invalid="ignore", divide="ignore"):
-        return summary["c_m"].to_numpy() * summary["delta_o"].to_numpy() / (
-            box.spec.factor * summary["delta_m"].to_numpy()
-        ) - 1.0
+        return (
+            summary["c_m"].to_numpy()
+            * summary["delta_o"].to_numpy()
+            / (box.spec.factor * summary["delta_m"].to_numpy())
+            - 1.0
+        )
 
 
 def _empty_outcome(frame: pd.DataFrame, claim: str) -> pd.DataFrame:

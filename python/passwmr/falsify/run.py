@@ -55,19 +55,25 @@ class Falsification:
             f" of a budget of {self.budget}, {self.seconds:.1f} s; {counted} of them hypothesis-holding"
             " with status ok",
             "  only hypothesis-holding robots (c_m > 0, c_m delta_o >= factor delta_m, decoupled) whose run"
-            " is \"ok\" count as counterexamples",
+            ' is "ok" count as counterexamples',
         ]
         if self.found:
             best = self.counterexamples.iloc[0]
             lines.append(f"  simulations to the first counterexample: {self.first}")
-            lines.append(f"  counterexamples: {len(self.counterexamples)}; the first has margin {best['margin']:.4g}")
+            lines.append(
+                f"  counterexamples: {len(self.counterexamples)}; the first has margin {best['margin']:.4g}"
+            )
             if len(self.shrunk):
                 sh = self.shrunk.iloc[0]
-                lines.append(f"  shrunk ({int(sh['digits'])} significant digits, margin {sh['margin']:.4g}): "
-                             + ", ".join(f"{k} = {sh[k]:g}" for k in self.shrunk.attrs.get("names", ())))
+                lines.append(
+                    f"  shrunk ({int(sh['digits'])} significant digits, margin {sh['margin']:.4g}): "
+                    + ", ".join(f"{k} = {sh[k]:g}" for k in self.shrunk.attrs.get("names", ()))
+                )
         else:
-            lines.append(f"  no counterexample within the budget; the least margin seen:"
-                         f" {np.nanmin(s[CLAIMS[self.claim]].where(s['hypothesis_ok'] & (s['status'] == 'ok'))):.4g}")
+            lines.append(
+                f"  no counterexample within the budget; the least margin seen:"
+                f" {np.nanmin(s[CLAIMS[self.claim]].where(s['hypothesis_ok'] & (s['status'] == 'ok'))):.4g}"
+            )
         lines.extend(f"  note: {n}" for n in self.notes)
         return "\n".join(lines)
 
@@ -92,6 +98,7 @@ def falsify(
     supervisor: str | None = None,
     decouple: bool | None = None,
     popsize: int | None = None,
+    screen: int | None = None,
     threads: int | None = None,
     out: str | Path | None = None,
 ) -> Falsification:
@@ -128,6 +135,9 @@ def falsify(
         The arm to search when the spec runs more than one (default: the spec's only arm).
     popsize : int, optional
         CMA-ES's first population (default 4 + 3 ln(dim), the usual); each restart doubles it.
+    screen : int, optional
+        CMA-ES first evaluates this many random points in one batch (default budget // 10) and
+        restarts from the best of them in turn, each a local search; 0: restarts from random points.
     threads : int, optional
         Threads of each batch (default: every core); results do not depend on it.
     out : str or Path, optional
@@ -158,9 +168,10 @@ def falsify(
     seed = integer("seed", seed, 0, 2**63 - 1)
     b = box(spec, supervisor, decouple)
     rng = np.random.default_rng([seed, 0x5EED])
+    screen = budget // 10 if screen is None else integer("screen", screen, 0, budget)
     if popsize is not None:
         popsize = integer("popsize", popsize, 2, 10**6)
-    search = cma_es(b.dim, rng, popsize) if method == "cma-es" else random_search(b.dim, rng)
+    search = cma_es(b.dim, rng, popsize, screen) if method == "cma-es" else random_search(b.dim, rng)
     frames, found, first, used, restarts = [], [], None, 0, 0
     for points, restart, tell in search:
         take = min(len(points), budget - used)

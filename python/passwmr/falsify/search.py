@@ -10,8 +10,9 @@ import numpy as np
 
 from ..errors import PasswmrError
 
-SIGMA0 = 0.3  # the initial step, in units of the box's side
-TOLERANCE = 1e-9  # a restart once the step falls below this (the search has converged)
+SIGMA0 = 0.3  # the initial step from a random point, in units of the box's side
+PATIENCE_LOCAL = 15  # generations without a better best before a local search gives up
+SIGMA_LOCAL = 0.1  # the initial step from a screened point: a search of its neighbourhood
 
 
 def _cmaes():
@@ -24,22 +25,38 @@ def _cmaes():
     return cmaes
 
 
-def cma_es(dim: int, rng: np.random.Generator, popsize: int | None = None) -> Iterator[tuple[np.ndarray, Callable]]:
-    """Generations of IPOP-CMA-ES over [0, 1]^dim: yields (points, tell), where tell(objectives)
-    gives the objectives of those points (lower is closer to a counterexample). A restart begins from
-    a fresh random mean with the population doubled, when CMA-ES stops (its own criteria) or stalls
-    (no better best for 10 + 30 dim / popsize generations)."""
+def cma_es(
+    dim: int, rng: np.random.Generator, popsize: int | None = None, screen: int = 0
+) -> Iterator[tuple[np.ndarray, int, Callable]]:
+    """Generations over [0, 1]^dim: yields (points, restart, tell), where tell(objectives) gives
+    the objectives of those points (lower is closer to a counterexample).
+
+    First `screen` random points in one batch (restart 0); then CMA-ES runs, each restart from the
+    best screened point not yet used (a fresh random one once they run out, or without screening),
+    with the step SIGMA_LOCAL from a screened point and SIGMA0 from a random one. A run ends when
+    CMA-ES stops (its own criteria) or stalls (no better best for PATIENCE_LOCAL generations from a
+    screened point, 10 + 30 dim / popsize from a random one); each restart from a random point doubles the population (IPOP)."""
     cmaes = _cmaes()
     bounds = np.tile([0.0, 1.0], (dim, 1))
     pop = popsize or 4 + int(3 * math.log(max(dim, 1)))
+    starts: list[np.ndarray] = []
     restart = 0
+    if screen:
+        points = rng.uniform(0.0, 1.0, (screen, dim))
+        values: list[float] = []
+        yield points, restart, values.extend
+        starts = [points[i] for i in np.argsort(values, kind="stable")]
+        restart += 1
     while True:
-        es = cmaes.CMA(mean=rng.uniform(0.0, 1.0, dim), sigma=SIGMA0, bounds=bounds,
+        local = bool(starts)
+        mean = starts.pop(0) if local else rng.uniform(0.0, 1.0, dim)
+        es = cmaes.CMA(mean=np.clip(mean, 1e-9, 1 - 1e-9), sigma=SIGMA_LOCAL if local else SIGMA0, bounds=bounds,
                        seed=int(rng.integers(2**31)), population_size=pop)  # fmt: skip
-        best, stalled, patience = math.inf, 0, 10 + math.ceil(30 * dim / pop)
+        best, stalled = math.inf, 0
+        patience = PATIENCE_LOCAL if local else 10 + math.ceil(30 * dim / pop)
         while True:
             points = np.array([es.ask() for _ in range(pop)])
-            values: list[float] = []
+            values = []
             yield points, restart, values.extend
             es.tell(list(zip(points, values, strict=True)))
             stalled = 0 if min(values) < best else stalled + 1
@@ -47,7 +64,8 @@ def cma_es(dim: int, rng: np.random.Generator, popsize: int | None = None) -> It
             if es.should_stop() or stalled > patience:
                 break
         restart += 1
-        pop *= 2
+        if not local:
+            pop *= 2
 
 
 def random_search(dim: int, rng: np.random.Generator, batch: int = 256):

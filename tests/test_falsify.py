@@ -1,0 +1,132 @@
+"""passwmr falsify: the search finds Theorem 1's known failures, reproduces them, and refuses bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import passwmr
+from passwmr.cli import main
+from passwmr.errors import InvalidInputError
+from passwmr.falsify import falsify
+from passwmr.falsify.margins import CLAIMS, margins, violated
+
+pytest.importorskip("cmaes")
+
+# A shrunk counterexample of box B (sweeps/falsification): phi_v rises between its first two switches.
+ROBOT = {"m": 1.0, "inertia": 1.0, "d": 0.05, "k_v": 2.0e4, "delta_o": 10.0, "delta_m": 0.005,
+         "theta1": 0.0, "b": 27.0, "b_w": 100.0, "k_w": 1000.0, "theta2": 0.86, "tau_d": 0.06}  # fmt: skip
+START = {"x0": 0.54, "y0": 0.23, "theta0": 0.22}
+
+
+def spec(**params) -> dict:
+    return {
+        "sweep": {"supervisor": "theorem", "dt": 1e-3, "t_end": 3.0},
+        "params": {**ROBOT, **params},
+        "initial": dict(START),
+    }
+
+
+NEAR = spec(b={"dist": "uniform", "low": 26.0, "high": 28.0},
+            k_w={"dist": "loguniform", "low": 900.0, "high": 1100.0})  # fmt: skip
+SAFE = spec(b={"dist": "loguniform", "low": 200.0, "high": 300.0})  # high damping: no failure seen
+
+
+def test_theorem1_phi_decreasing_counterexample_is_real():
+    r = passwmr.simulate({**ROBOT, **START}, dt=1e-3, t_end=3.0, log_switches=64)
+    assert not r.summary["phi_decreasing"].iloc[0]
+    assert r.summary["c_m"].iloc[0] * 10.0 >= 10 * 0.005  # the hypothesis c_m delta_o >= 10 delta_m
+    phi = r.switches["phi"].to_numpy()
+    assert phi[1] > phi[0] > 100.0  # both switches outside L, and phi_v went up between them
+
+
+def test_falsify_finds_the_failure_in_a_box_around_it(tmp_path):
+    result = falsify(NEAR, claim="phi_decreasing", budget=200, seed=1, out=tmp_path)
+    assert result.found and 1 <= result.first <= 200
+    ce = result.counterexamples
+    assert (ce["margin"] <= 0).all() and (ce["claim"] == "phi_decreasing").all()
+    assert (tmp_path / "counterexamples.parquet").exists() and (tmp_path / "search.parquet").exists()
+    assert len(result.search) == result.simulations
+
+
+def test_counterexample_row_reproduces_through_simulate(tmp_path):
+    import pandas as pd
+
+    falsify(NEAR, claim="phi_decreasing", budget=200, seed=2, out=tmp_path)
+    row = pd.read_parquet(tmp_path / "counterexamples.parquet").iloc[0]
+    again = passwmr.simulate(
+        {k: row[k] for k in passwmr.COLUMNS}, dt=row["dt"], t_end=row["t_end"],
+        supervisor=row["supervisor"], decouple=bool(row["decouple"]), log_switches=4096,
+    )  # fmt: skip
+    assert not again.summary["phi_decreasing"].iloc[0]
+    m = margins(again.summary.reset_index(drop=True), again.switches)
+    assert m["margin_phi_decreasing"].iloc[0] == row["margin"]
+
+
+def test_shrunk_counterexample_still_breaks_the_claim():
+    result = falsify(NEAR, claim="phi_decreasing", budget=200, seed=1)
+    sh = result.shrunk.iloc[0]
+    assert bool(sh["violated"]) and sh["margin"] <= 0 and 1 <= sh["digits"] <= 8
+    for name in ("b", "k_w"):
+        assert float(f"{sh[name]:.{int(sh['digits']) - 1}e}") == sh[name]  # rounded to those digits
+
+
+def test_random_method_samples_the_specs_distributions():
+    result = falsify(SAFE, claim="phi_decreasing", budget=300, seed=0, method="random")
+    b = result.search["b"].to_numpy()
+    assert 200.0 <= b.min() and b.max() <= 300.0
+    # loguniform: log b uniform on [log 200, log 300], so its median is the geometric mean
+    assert abs(np.median(np.log(b)) - np.log(np.sqrt(200 * 300))) < 0.03
+
+
+def test_cli_exit_codes(tmp_path):
+    from passwmr.sweep.spec import parse
+
+    path = tmp_path / "safe.toml"
+    path.write_text(parse(SAFE).to_toml())
+    assert main(["falsify", str(path), "--budget", "40", "--seed", "0", "--out", str(tmp_path / "o")]) == 1
+    near = tmp_path / "near.toml"
+    near.write_text(parse(NEAR).to_toml())
+    assert main(["falsify", str(near), "--budget", "200", "--seed", "1"]) == 0
+    assert main(["falsify", str(tmp_path / "missing.toml")]) == 2
+
+
+@pytest.mark.parametrize(
+    "kwargs, fragment",
+    [
+        ({"claim": "bogus"}, "claim = 'bogus'"),
+        ({"budget": 0}, "budget = 0"),
+        ({"method": "nelder"}, "method = 'nelder'"),
+    ],
+)
+def test_bad_input_is_one_line(kwargs, fragment):
+    with pytest.raises(InvalidInputError) as info:
+        falsify(NEAR, **{"claim": "phi_decreasing", "budget": 10, **kwargs})
+    assert fragment in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_spec_without_sampled_columns_or_with_two_arms_is_refused():
+    with pytest.raises(InvalidInputError, match="nothing to search"):
+        falsify(spec(), budget=10)
+    two = {**NEAR, "sweep": {**NEAR["sweep"], "supervisor": ["theorem", "dwell"]}}
+    with pytest.raises(InvalidInputError, match="--supervisor"):
+        falsify(two, budget=10)
+    assert falsify(two, budget=12, supervisor="dwell", shrink_first=False).simulations <= 12
+
+
+def test_margins_sign_agrees_with_each_claim():
+    # the dwell practice with a short dwell breaks the claims often (sweeps/theorem-vs-dwell)
+    rng = np.random.default_rng(0)
+    n = 400
+    robots = {**ROBOT, "tau_d": 0.05, "b": np.exp(rng.uniform(np.log(15), np.log(300), n)),
+              "x0": rng.uniform(-1, 1, n), "y0": rng.uniform(-1, 1, n), "theta0": rng.uniform(-3, 3, n),
+              "c_m": 0.006}  # fmt: skip
+    r = passwmr.simulate(robots, dt=1e-3, t_end=8.0, supervisor="dwell", log_switches=4096)
+    s = r.summary.reset_index(drop=True)
+    m = margins(s, r.switches)
+    for claim, column in CLAIMS.items():
+        fails = violated(claim, s)
+        value = m[column].to_numpy()
+        strict = claim in ("phi_decreasing", "at_most_one_inside")
+        assert np.array_equal(fails, value <= 0 if strict else value < 0), claim
+    assert violated("phi_decreasing", s).sum() > 0 and violated("at_most_one_inside", s).sum() > 0
