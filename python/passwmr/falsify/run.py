@@ -247,8 +247,9 @@ def _counterexamples(b: Box, found: list[pd.DataFrame], claim: str) -> pd.DataFr
         frame["claim"], frame["margin"] = pd.Series(dtype=str), pd.Series(dtype=float)
         return _with_settings(b, frame)
     hits = pd.concat(found, ignore_index=True)
-    frame = hits[columns + [c for c in hits.columns if c.startswith("margin_")] + ["status", "n_switch",
-                                                                                  "n_switch_inside"]].copy()  # fmt: skip
+    kept = [*columns, *(c for c in hits.columns if c.startswith("margin_")), "status", "n_switch",
+            "n_switch_inside"]  # fmt: skip
+    frame = hits[kept].copy()
     frame["claim"] = claim
     frame["margin"] = hits[CLAIMS[claim]].to_numpy()
     return _with_settings(b, frame)

@@ -35,7 +35,8 @@ def cma_es(
     best screened point not yet used (a fresh random one once they run out, or without screening),
     with the step SIGMA_LOCAL from a screened point and SIGMA0 from a random one. A run ends when
     CMA-ES stops (its own criteria) or stalls (no better best for PATIENCE_LOCAL generations from a
-    screened point, 10 + 30 dim / popsize from a random one); each restart from a random point doubles the population (IPOP)."""
+    screened point, 10 + 30 dim / popsize from a random one); each restart from a random point
+    doubles the population (IPOP)."""
     cmaes = _cmaes()
     bounds = np.tile([0.0, 1.0], (dim, 1))
     pop = popsize or 4 + int(3 * math.log(max(dim, 1)))
@@ -50,7 +51,8 @@ def cma_es(
     while True:
         local = bool(starts)
         mean = starts.pop(0) if local else rng.uniform(0.0, 1.0, dim)
-        es = cmaes.CMA(mean=np.clip(mean, 1e-9, 1 - 1e-9), sigma=SIGMA_LOCAL if local else SIGMA0, bounds=bounds,
+        sigma = SIGMA_LOCAL if local else SIGMA0
+        es = cmaes.CMA(mean=np.clip(mean, 1e-9, 1 - 1e-9), sigma=sigma, bounds=bounds,
                        seed=int(rng.integers(2**31)), population_size=pop)  # fmt: skip
         best, stalled = math.inf, 0
         patience = PATIENCE_LOCAL if local else 10 + math.ceil(30 * dim / pop)
