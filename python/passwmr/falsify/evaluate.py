@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .._robots import COLUMNS
+from .._robots import COLUMNS, DEFAULTS
 from .._simulate import simulate
 from ..errors import InvalidInputError
 from ..sweep.bounds import bound_columns
 from ..sweep.spec import POSITION
 from .box import Box
-from .margins import CLAIMS, margins, violated
+from .margins import CLAIMS, MARGINS, margins, violated
 
 LOG_SWITCHES = 4096  # every switch of a run must be logged for its margins (the summary checks it)
 
@@ -47,37 +47,32 @@ def evaluate_columns(box: Box, inputs: dict, first: int, claim: str, *, threads:
                 raise
             refused[keep[exc.row]] = str(exc)
             keep = np.delete(keep, exc.row)
-    frame = pd.DataFrame({"simulation": np.arange(first, first + n)})
-    for k in COLUMNS:
-        frame[k] = inputs[k] if k in inputs else np.nan
-    frame = _fill_defaults(frame, inputs)
-    frame["refused"] = refused.astype(str)
-    if len(keep) == 0:
-        return _empty_outcome(frame, claim)
-    summary = result.summary.reset_index(drop=True)
-    m = margins(summary, result.switches)
-    bounds = bound_columns(summary, np.full(len(keep), settings["decouple"]), box.spec.factor,
-                           box.spec.theta_tol, world=box.spec.world is not None)  # fmt: skip
-    outcome = pd.DataFrame({
-        "status": summary["status"].to_numpy(), "n_switch": summary["n_switch"].to_numpy(),
-        "n_switch_inside": summary["n_switch_inside"].to_numpy(), "t_enter": summary["t_enter"].to_numpy(),
-        "c_m_used": summary["c_m"].to_numpy(), "hypothesis_ok": bounds["hypothesis_ok"],
-        "hypothesis_slack": _hypothesis_slack(summary, box),
-        **{c: m[c].to_numpy() for c in m.columns},
-        **{f"fails_{c}": violated(c, summary) for c in CLAIMS},
-    })  # fmt: skip
-    outcome.index = keep
-    frame = frame.join(outcome)
-    return _objective(frame, claim)
-
-
-def _fill_defaults(frame: pd.DataFrame, inputs: dict) -> pd.DataFrame:
-    from .._robots import DEFAULTS
-
-    for k, v in DEFAULTS.items():
-        if k not in inputs:
-            frame[k] = v
-    return frame
+    columns = {"simulation": np.arange(first, first + n)}
+    for k in COLUMNS:  # every input of simulate, the defaults written out
+        columns[k] = np.broadcast_to(np.asarray(inputs.get(k, DEFAULTS.get(k, np.nan)), float), (n,))
+    columns["refused"] = refused.astype(str)
+    outcome = {
+        "status": np.full(n, "refused", dtype=object), "n_switch": np.zeros(n, np.int64),
+        "n_switch_inside": np.zeros(n, np.int64), "t_enter": np.full(n, np.nan),
+        "c_m_used": np.full(n, np.nan), "hypothesis_ok": np.zeros(n, bool),
+        "hypothesis_slack": np.full(n, np.nan),
+        **{c: np.full(n, np.nan) for c in MARGINS}, **{f"fails_{c}": np.zeros(n, bool) for c in CLAIMS},
+    }  # fmt: skip
+    if len(keep):
+        summary = result.summary.reset_index(drop=True)
+        m = margins(summary, result.switches)
+        bounds = bound_columns(summary, np.full(len(keep), settings["decouple"]), box.spec.factor,
+                               box.spec.theta_tol, world=box.spec.world is not None)  # fmt: skip
+        got = {
+            "status": summary["status"].to_numpy(), "n_switch": summary["n_switch"].to_numpy(),
+            "n_switch_inside": summary["n_switch_inside"].to_numpy(), "t_enter": summary["t_enter"].to_numpy(),
+            "c_m_used": summary["c_m"].to_numpy(), "hypothesis_ok": bounds["hypothesis_ok"],
+            "hypothesis_slack": _hypothesis_slack(summary, box),
+            **{c: m[c].to_numpy() for c in MARGINS}, **{f"fails_{c}": violated(c, summary) for c in CLAIMS},
+        }  # fmt: skip
+        for k, v in got.items():
+            outcome[k][keep] = v
+    return _objective(pd.DataFrame({**columns, **outcome}), claim)
 
 
 def _hypothesis_slack(summary: pd.DataFrame, box: Box) -> np.ndarray:
@@ -91,25 +86,17 @@ def _hypothesis_slack(summary: pd.DataFrame, box: Box) -> np.ndarray:
         )
 
 
-def _empty_outcome(frame: pd.DataFrame, claim: str) -> pd.DataFrame:
-    frame["status"] = "refused"
-    frame["hypothesis_ok"] = False
-    return _objective(frame, claim)
-
-
 def _objective(frame: pd.DataFrame, claim: str) -> pd.DataFrame:
-    margin = frame[CLAIMS[claim]].to_numpy(float) if CLAIMS[claim] in frame else np.full(len(frame), np.nan)
-    status = frame["status"].fillna("refused").to_numpy()
-    ok = frame["hypothesis_ok"].fillna(False).to_numpy(bool)
-    slack = frame.get("hypothesis_slack", pd.Series(np.nan, index=frame.index)).to_numpy(float)
-    fails = frame.get(f"fails_{claim}", pd.Series(False, index=frame.index)).fillna(False).to_numpy(bool)
+    margin = frame[CLAIMS[claim]].to_numpy(float)
+    status = frame["status"].to_numpy()
+    ok = frame["hypothesis_ok"].to_numpy(bool)
+    slack = frame["hypothesis_slack"].to_numpy(float)
+    fails = frame[f"fails_{claim}"].to_numpy(bool)
     with np.errstate(invalid="ignore"):
         objective = np.where(np.isnan(margin), 1.0, np.tanh(margin))
         objective = np.where(status != "ok", NOT_OK, objective)
         objective = np.where(ok, objective, NO_HYPOTHESIS + np.tanh(np.nan_to_num(-slack, nan=1.0).clip(0)))
         objective = np.where(status == "refused", REFUSED, objective)
-    frame["status"] = status
-    frame["hypothesis_ok"] = ok
     frame["violated"] = ok & (status == "ok") & fails
     frame["objective"] = objective
     return frame
