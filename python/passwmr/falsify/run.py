@@ -136,7 +136,7 @@ def falsify(
     popsize : int, optional
         CMA-ES's first population (default 4 + 3 ln(dim), the usual); each restart doubles it.
     screen : int, optional
-        CMA-ES first evaluates this many random points in one batch (default budget // 10) and
+        CMA-ES first evaluates this many random points in one batch (default budget // 4) and
         restarts from the best of them in turn, each a local search; 0: restarts from random points.
     threads : int, optional
         Threads of each batch (default: every core); results do not depend on it.
@@ -168,7 +168,7 @@ def falsify(
     seed = integer("seed", seed, 0, 2**63 - 1)
     b = box(spec, supervisor, decouple)
     rng = np.random.default_rng([seed, 0x5EED])
-    screen = budget // 10 if screen is None else integer("screen", screen, 0, budget)
+    screen = budget // 4 if screen is None else integer("screen", screen, 0, budget)
     if popsize is not None:
         popsize = integer("popsize", popsize, 2, 10**6)
     search = cma_es(b.dim, rng, popsize, screen) if method == "cma-es" else random_search(b.dim, rng)

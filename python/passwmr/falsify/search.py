@@ -11,8 +11,8 @@ import numpy as np
 from ..errors import PasswmrError
 
 SIGMA0 = 0.3  # the initial step from a random point, in units of the box's side
-PATIENCE_LOCAL = 15  # generations without a better best before a local search gives up
-SIGMA_LOCAL = 0.1  # the initial step from a screened point: a search of its neighbourhood
+PATIENCE_LOCAL = 10  # generations without a better best before a local search gives up
+SIGMA_LOCAL = 0.03  # the initial step from a screened point: a search of its neighbourhood
 
 
 def _cmaes():
