@@ -130,3 +130,20 @@ def test_margins_sign_agrees_with_each_claim():
         strict = claim in ("phi_decreasing", "at_most_one_inside")
         assert np.array_equal(fails, value <= 0 if strict else value < 0), claim
     assert violated("phi_decreasing", s).sum() > 0 and violated("at_most_one_inside", s).sum() > 0
+
+
+def test_margins_agree_with_the_reference_integrators():
+    from robots import random_robots
+
+    from passwmr import reference
+
+    robots = random_robots(60, seed=3)
+    kw = dict(dt=2e-3, t_end=8.0, supervisor="dwell", decouple=True, log_switches=4096)
+    core, ref = passwmr.simulate(robots, **kw), reference.simulate(robots, **kw)
+    m = margins(core.summary.reset_index(drop=True), core.switches)
+    assert (m["margin_phi_decreasing"] < 1).sum() > 10  # robots with pairs of outside switches
+    for column in m.columns:
+        a, b = m[column].to_numpy(), ref.summary[column].to_numpy()
+        np.testing.assert_array_equal(np.isfinite(a), np.isfinite(b), err_msg=column)
+        finite = np.isfinite(a)
+        np.testing.assert_allclose(a[finite], b[finite], rtol=0, atol=1e-7, err_msg=column)

@@ -337,6 +337,46 @@ def _kappa_max(p, c_m, m):
     return 2 * p["b"] ** 2 * c_m**2 * p["delta_o"] ** 2 / m
 
 
+class _Margins:
+    """The margins of docs/semantics.md ("Margins"), kept switch by switch as the run goes (the
+    falsifier's passwmr.falsify.margins computes them from the switch log instead)."""
+
+    def __init__(self, n, p, c_m):
+        self.p, self.c_m = p, c_m
+        self.kappa_max = _kappa_max(p, c_m, p["m"])  # the premise's, with the true m
+        self.last_phi = np.full(n, np.nan)  # phi_v and kappa_v at the last switch outside L
+        self.last_kappa = np.full(n, np.nan)
+        self.decrease = np.ones(n)
+        self.lowest = np.full((2, n), np.inf)  # the two smallest phi_v / delta_o^2 - 1 at a switch
+        self.premise = np.full(n, np.inf)
+
+    def switch(self, j, phi, kappa_v, dist, out):
+        """Switches of robots j, with their phi_v, kappa_v, dist_old (true state) and outside L."""
+        p = self.p
+        slack = np.minimum(1 - kappa_v / self.kappa_max[j], 1 - dist / p["delta_m"][j])
+        self.premise[j] = np.minimum(self.premise[j], np.where(np.isnan(slack), -np.inf, slack))
+        drop = self.last_phi[j] - phi
+        scale = np.abs(drop) + self.last_kappa[j]
+        share = np.where(scale > 0, drop / np.where(scale > 0, scale, 1.0), 0.0)
+        pair = out & ~np.isnan(self.last_phi[j])
+        self.decrease[j] = np.where(pair, np.minimum(self.decrease[j], share), self.decrease[j])
+        self.last_phi[j] = np.where(out, phi, self.last_phi[j])
+        self.last_kappa[j] = np.where(out, kappa_v, self.last_kappa[j])
+        rel = phi / p["delta_o"][j] ** 2 - 1
+        low, high = self.lowest[0, j], self.lowest[1, j]
+        self.lowest[1, j] = np.where(rel < low, low, np.minimum(high, rel))
+        self.lowest[0, j] = np.minimum(low, rel)
+
+    def columns(self, phi_end, ratio_min):
+        return {
+            "margin_phi_decreasing": self.decrease,
+            "margin_at_most_one_inside": self.lowest[1],
+            "margin_premise": np.where(np.isneginf(self.premise), np.nan, self.premise),
+            "margin_entered": 1 - phi_end / self.p["delta_o"] ** 2,
+            "margin_ratio": np.where(np.isnan(ratio_min), np.inf, ratio_min / self.c_m - 1),
+        }
+
+
 def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
          log_switches=64, record_every=None, controller="switching", world=None):  # fmt: skip
     """The batch run on validated columns (from `to_columns`); no validation here."""
@@ -395,6 +435,7 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
     n_inside = np.zeros(n, np.int64)
     n_outside = np.zeros(n, np.int64)
     last_phi_out = np.full(n, np.inf)
+    margins = _Margins(n, p, c_m)
     phi_decreasing = np.ones(n, bool)
     premise_all = np.ones(n, bool)
     ratio_min = np.full(n, np.inf)
@@ -488,6 +529,7 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
                 n_outside[j] += out
                 n_inside[j] += ~out
                 premise_all[j] &= premise[j]
+                margins.switch(j, phi[j], kappa_v[j], dist_old[j], out)
                 n_switch[j] += 1
                 k_last[j] = k
                 sigma[j] = new_sigma  # in effect from step k + 1
@@ -526,4 +568,7 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
         }  # fmt: skip
     switches = _concat(switch_chunks, _SWITCH_DTYPES)
     trajectory = None if record_every is None else _concat(traj_chunks, _TRAJ_DTYPES)
-    return _result.build(columns, outputs, switches, trajectory)
+    result = _result.build(columns, outputs, switches, trajectory)
+    for name, values in margins.columns(outputs["phi"], outputs["ratio_min"]).items():
+        result.summary[name] = values  # docs/semantics.md, "Margins" (the core's columns to come)
+    return result

@@ -111,7 +111,9 @@ def figure(robot: dict, rows: pd.DataFrame, path: Path) -> None:
     cum = energy[0] - energy  # what the damping took since t_i, by (10)
     dist = np.hypot(seg["x"] - i["x"], seg["y"] - i["y"]).to_numpy()
     a.plot(seg["t"], cum, label="int_{t_i}^t b v^2 dt (dissipated)")
-    a.plot(seg["t"], b * dist * np.sqrt(2 * kappa_i / m), label="Lemma 1's bound b D(t) sqrt(2 kappa_v(t_i)/m)")
+    a.plot(
+        seg["t"], b * dist * np.sqrt(2 * kappa_i / m), label="Lemma 1's bound b D(t) sqrt(2 kappa_v(t_i)/m)"
+    )
     a.axhline(kappa_i, color="k", ls=":", label="kappa_v(t_i)")
     a.plot(seg["t"], seg["phi"] - i["phi"], label="phi_v(t) - phi_v(t_i)", lw=0.8)
     a.set_xlabel("t [s]"), a.set_title("between t_i and t_j: the damping spends less than kappa_v(t_i)")

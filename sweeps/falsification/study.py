@@ -34,7 +34,9 @@ def rate(box: str, robots: int, claim: str) -> dict:
         "seconds": round(r.seconds, 1),
         "fails": {c: int((counted & s[f"fails_{c}"].fillna(False).astype(bool)).sum()) for c in CLAIMS},
     }  # fmt: skip
-    s.loc[counted & s[f"fails_{claim}"].fillna(False).astype(bool)].to_parquet(HERE / f"rate-{box}-fails.parquet")
+    s.loc[counted & s[f"fails_{claim}"].fillna(False).astype(bool)].to_parquet(
+        HERE / f"rate-{box}-fails.parquet"
+    )
     (HERE / f"rate-{box}.json").write_text(json.dumps(out, indent=1) + "\n")
     return out
 

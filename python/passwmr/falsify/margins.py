@@ -61,7 +61,10 @@ def margins(summary: pd.DataFrame, switches: pd.DataFrame) -> pd.DataFrame:
     decrease = np.ones(n)  # the least decrease of phi_v between outside switches, over the energy spent
     second = np.full(n, np.inf)  # the second smallest phi_v at a switch, over delta_o^2, less 1
     premise = np.full(n, np.inf)  # the least slack of conditions 1)-2) over switches
-    kappa_max = summary["kappa_max"].to_numpy()[robot]
+    # condition 1) as Theorem 1's premise states it, with the true m (the supervisor's uses m_hat)
+    kappa_max = (
+        2 * summary["b"] ** 2 * summary["c_m"] ** 2 * summary["delta_o"] ** 2 / summary["m"]
+    ).to_numpy()[robot]
     delta_m = summary["delta_m"].to_numpy()[robot]
     with np.errstate(invalid="ignore", divide="ignore"):
         slack = np.minimum(1.0 - switches["kappa_v"].to_numpy() / kappa_max,
