@@ -60,7 +60,8 @@ def measure(robot: dict, dt: float = 1e-3, t_end: float = 5.0) -> dict | None:
     c_m, kappa_i = float(s["c_m"]), float(i["kappa_v"])
     return {
         "t_i": float(i["t"]), "t_j": float(j["t"]), "switch_i": int(i["i"]), "switch_j": int(j["i"]),
-        "phi_i": float(i["phi"]), "phi_j": float(j["phi"]), "kappa_i": kappa_i, "kappa_j": float(j["kappa_v"]),
+        "phi_i": float(i["phi"]), "phi_j": float(j["phi"]), "kappa_i": kappa_i,
+        "kappa_j": float(j["kappa_v"]),
         "kappa_max": float(s["kappa_max"]), "c_m": c_m, "ratio_i": float(i["ratio"]),
         "holds_13": bool(i["ratio"] >= c_m), "premise_i": bool(i["premise"]), "premise_j": bool(j["premise"]),
         "D": D, "path": float(step.sum()), "c_m_sqrt_phi_i": c_m * np.sqrt(float(i["phi"])),
@@ -144,7 +145,8 @@ def main() -> None:
     table.to_csv(HERE / "mechanism.csv", index=False, float_format="%.6g")
     figure(EXAMPLE, table, HERE / "mechanism.png")
     print(table[["box", "switch_i", "holds_13", "premise_i", "lemma_premise", "lemma_holds", "D",
-                 "c_m_sqrt_phi_i", "kappa_i", "kappa_max", "dissipated", "dissipated_trapezoid", "lemma_bound"]]
+                 "c_m_sqrt_phi_i", "kappa_i", "kappa_max", "dissipated", "dissipated_trapezoid",
+                 "lemma_bound"]]
           .to_string())  # fmt: skip
 
 

@@ -29,7 +29,7 @@ def rate(box: str, robots: int, claim: str) -> dict:
     s = r.search
     counted = s["hypothesis_ok"] & (s["status"] == "ok")
     out = {
-        "box": box, "robots": int(len(s)), "counted": int(counted.sum()),
+        "box": box, "robots": len(s), "counted": int(counted.sum()),
         "status": {k: int(v) for k, v in s["status"].value_counts().items()},
         "seconds": round(r.seconds, 1),
         "fails": {c: int((counted & s[f"fails_{c}"].fillna(False).astype(bool)).sum()) for c in CLAIMS},
@@ -59,8 +59,8 @@ def table(box: str, seeds: int, claim: str) -> pd.DataFrame:
 
 
 def report() -> str:
-    lines = ["| box | random failure rate | method | budget | found (of 10 seeds) | median simulations to the first |",
-             "|---|---:|---|---:|---:|---:|"]  # fmt: skip
+    head = "| box | random failure rate | method | budget | found (of 10 seeds) | median simulations to the 1st |"
+    lines = [head, "|---|---:|---|---:|---:|---:|"]
     for path in sorted(HERE.glob("table-*.parquet")):
         t = pd.read_parquet(path)
         box = t["box"].iloc[0]
@@ -69,20 +69,20 @@ def report() -> str:
         rate_text = f"{fails} / {info['counted']:,} = {fails / info['counted']:.1e}"
         for method in METHODS:
             for budget in BUDGETS:
-                if method == "random":  # the first `budget` points of the 10,000 run are that run
-                    sub = t[(t["method"] == method)]
-                    first = sub["first"].where(sub["first"] <= budget)
-                else:
-                    sub = t[(t["method"] == method) & (t["budget"] == budget)]
-                    first = sub["first"]
+                sub = (
+                    t[t["method"] == method]
+                    if method == "random"
+                    else t[(t["method"] == method) & (t["budget"] == budget)]
+                )
+                # random: the first `budget` points of a 10,000 run are the run of that budget
+                first = sub["first"].where(sub["first"] <= budget)
                 found = int(first.notna().sum())
-                med = np.nanmedian(first.to_numpy(float)) if found else float("nan")
-                # median over the seeds, counting a seed without a find as > budget
-                med_all = np.median(first.fillna(np.inf).to_numpy(float))
-                shown = f"{med_all:,.0f}" if np.isfinite(med_all) else f"> {budget:,}"
-                lines.append(f"| {box} | {rate_text} | {method} | {budget:,} | {found} / {len(sub)} | {shown}"
-                             f" (over finds: {med:,.0f}) |" if found else
-                             f"| {box} | {rate_text} | {method} | {budget:,} | 0 / {len(sub)} | > {budget:,} |")  # fmt: skip
+                # the median over every seed, a seed without a find counting as more than the budget
+                med = np.median(first.fillna(np.inf).to_numpy(float))
+                shown = f"{med:,.0f}" if np.isfinite(med) else f"> {budget:,}"
+                lines.append(
+                    f"| {box} | {rate_text} | {method} | {budget:,} | {found} / {len(sub)} | {shown} |"
+                )
     return "\n".join(lines)
 
 

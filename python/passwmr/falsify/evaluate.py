@@ -65,7 +65,8 @@ def evaluate_columns(box: Box, inputs: dict, first: int, claim: str, *, threads:
                                box.spec.theta_tol, world=box.spec.world is not None)  # fmt: skip
         got = {
             "status": summary["status"].to_numpy(), "n_switch": summary["n_switch"].to_numpy(),
-            "n_switch_inside": summary["n_switch_inside"].to_numpy(), "t_enter": summary["t_enter"].to_numpy(),
+            "n_switch_inside": summary["n_switch_inside"].to_numpy(),
+            "t_enter": summary["t_enter"].to_numpy(),
             "c_m_used": summary["c_m"].to_numpy(), "hypothesis_ok": bounds["hypothesis_ok"],
             "hypothesis_slack": _hypothesis_slack(summary, box),
             **{c: m[c].to_numpy() for c in MARGINS}, **{f"fails_{c}": violated(c, summary) for c in CLAIMS},
