@@ -59,7 +59,7 @@ def table(box: str, seeds: int, claim: str) -> pd.DataFrame:
 
 
 def report() -> str:
-    head = "| box | random failure rate | method | budget | found (of 10 seeds) | median simulations to the 1st |"
+    head = "| box | random failure rate | method | budget | found (of 10 seeds) | median sims to the first |"
     lines = [head, "|---|---:|---|---:|---:|---:|"]
     for path in sorted(HERE.glob("table-*.parquet")):
         t = pd.read_parquet(path)
