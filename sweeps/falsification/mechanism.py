@@ -83,7 +83,8 @@ def figure(robot: dict, rows: pd.DataFrame, path: Path) -> None:
     i, j = w.loc[pair[0]], w.loc[pair[1]]
     fig, ax = plt.subplots(2, 2, figsize=(11, 8.5))
     a = ax[0, 0]
-    a.plot(tr["x"], tr["y"], lw=0.8, color="k")
+    late = tr[tr["t"] >= 0.2]  # after the first, underdamped transient
+    a.plot(late["x"], late["y"], lw=0.8, color="k", label="path, t >= 0.2 s")
     radius = np.sqrt(2 / robot["k_v"]) * robot["delta_o"]
     a.add_patch(plt.Circle((0, 0), radius, fill=False, ls="--", color="tab:green", label="L"))
     for th, name, c in ((robot["theta1"], "M_1", "tab:blue"), (robot["theta2"], "M_2", "tab:orange")):
@@ -102,7 +103,7 @@ def figure(robot: dict, rows: pd.DataFrame, path: Path) -> None:
     a.axhline(robot["delta_o"] ** 2, color="tab:green", ls="--", lw=0.8, label="delta_o^2")
     for t in w["t"]:
         a.axvline(t, color="tab:red", lw=0.5)
-    a.set_ylim(0, 130), a.set_xlim(0.1, 1.2), a.set_xlabel("t [s]")
+    a.set_ylim(0, 125), a.set_xlim(0.15, 1.2), a.set_xlabel("t [s]")
     a.set_title(f"phi_v(t_i) = {i['phi']:.3f} < phi_v(t_j) = {j['phi']:.3f}"), a.legend(fontsize=7)
 
     a = ax[1, 0]
