@@ -8,6 +8,7 @@ nav:
   - Home: index.md
   - Quickstart: quickstart.md
   - What a run computes: semantics.md
+  - Falsification: falsification.md
   - Data dictionary: columns.md
   - Sweeps: sweeps.md
   - Presets: presets.md

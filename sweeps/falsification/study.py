@@ -5,6 +5,7 @@ budgets 1,000 and 10,000, CMA-ES against random sampling of the same box.
     python sweeps/falsification/study.py rate  BOX [--robots 100000]   # -> rate-BOX.json
     python sweeps/falsification/study.py table BOX [--seeds 10]        # -> table-BOX.parquet
     python sweeps/falsification/study.py report                        # the README's table, as text
+    python sweeps/falsification/study.py figure                        # -> convergence.png, landscape.png
 """
 
 from __future__ import annotations
@@ -86,9 +87,54 @@ def report() -> str:
     return "\n".join(lines)
 
 
+def figure() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tables = [pd.read_parquet(p) for p in sorted(HERE.glob("table-*.parquet"))]
+    fig, axes = plt.subplots(1, len(tables), figsize=(5.5 * len(tables), 4.2), squeeze=False)
+    for ax, t in zip(axes[0], tables, strict=True):
+        for method, color in (("cma-es", "tab:blue"), ("random", "tab:gray")):
+            runs = t[(t["method"] == method) & (t["budget"] == BUDGETS[-1])]
+            for _, run in runs.iterrows():
+                best = np.asarray(run["best"], dtype=float)
+                ax.plot(np.arange(1, len(best) + 1), best, color=color, lw=0.8, alpha=0.6)
+            ax.plot([], [], color=color, label=f"{method} (10 seeds)")
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set_xscale("log"), ax.set_ylim(-0.1, 0.6)
+        ax.set_xlabel("robot simulations"), ax.set_ylabel("best objective so far (tanh of the margin)")
+        ax.set_title(f"{t['box'].iloc[0]}: phi_decreasing, budget {BUDGETS[-1]:,}")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(HERE / "convergence.png", dpi=110)
+
+    # The margin along lines through box B's shrunk counterexample: a sawtooth
+    from mechanism import EXAMPLE
+
+    import passwmr
+    from passwmr.falsify.margins import margins
+
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.6))
+    for ax, (name, lo, hi) in zip(
+        axes, (("b", 20, 35), ("theta0", -0.3, 0.7), ("k_w", 500, 2000)), strict=True
+    ):
+        values = np.linspace(lo, hi, 301)
+        r = passwmr.simulate({**EXAMPLE, name: values}, dt=1e-3, t_end=3.0, log_switches=4096)
+        m = margins(r.summary.reset_index(drop=True), r.switches)["margin_phi_decreasing"].to_numpy()
+        ax.plot(values, m, lw=0.9)
+        ax.axhline(0, color="k", lw=0.8)
+        ax.axvline(EXAMPLE[name], color="tab:red", lw=0.8, ls=":")
+        ax.set_xlabel(name), ax.set_ylabel("margin_phi_decreasing")
+    fig.suptitle("box B's shrunk counterexample (dotted), one column varied: the margin falls to a cliff")
+    fig.tight_layout()
+    fig.savefig(HERE / "landscape.png", dpi=110)
+
+
 if __name__ == "__main__":
     p = argparse.ArgumentParser()
-    p.add_argument("what", choices=["rate", "table", "report"])
+    p.add_argument("what", choices=["rate", "table", "report", "figure"])
     p.add_argument("box", nargs="?")
     p.add_argument("--robots", type=int, default=100_000)
     p.add_argument("--seeds", type=int, default=10)
@@ -98,5 +144,7 @@ if __name__ == "__main__":
         print(rate(a.box, a.robots, a.claim))
     elif a.what == "table":
         table(a.box, a.seeds, a.claim)
-    else:
+    elif a.what == "report":
         print(report())
+    else:
+        figure()
