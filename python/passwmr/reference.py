@@ -347,11 +347,12 @@ class _Margins:
         self.last_phi = np.full(n, np.nan)  # phi_v and kappa_v at the last switch outside L
         self.last_kappa = np.full(n, np.nan)
         self.decrease = np.ones(n)
-        self.lowest = np.full((2, n), np.inf)  # the two smallest phi_v / delta_o^2 - 1 at a switch
+        self.lowest = np.full((2, n), np.inf)  # the two smallest phi_v / delta_o^2 - 1 at a switch to 1
         self.premise = np.full(n, np.inf)
 
-    def switch(self, j, phi, kappa_v, dist, out):
-        """Switches of robots j, with their phi_v, kappa_v, dist_old (true state) and outside L."""
+    def switch(self, j, phi, kappa_v, dist, out, to_1):
+        """Switches of robots j, with their phi_v, kappa_v, dist_old (true state), outside L, and
+        whether the new signal is 1 (only those can happen inside L)."""
         p = self.p
         slack = np.minimum(1 - kappa_v / self.kappa_max[j], 1 - dist / p["delta_m"][j])
         self.premise[j] = np.minimum(self.premise[j], np.where(np.isnan(slack), -np.inf, slack))
@@ -362,7 +363,7 @@ class _Margins:
         self.decrease[j] = np.where(pair, np.minimum(self.decrease[j], share), self.decrease[j])
         self.last_phi[j] = np.where(out, phi, self.last_phi[j])
         self.last_kappa[j] = np.where(out, kappa_v, self.last_kappa[j])
-        rel = phi / p["delta_o"][j] ** 2 - 1
+        rel = np.where(to_1, phi / p["delta_o"][j] ** 2 - 1, np.inf)
         low, high = self.lowest[0, j], self.lowest[1, j]
         self.lowest[1, j] = np.where(rel < low, low, np.minimum(high, rel))
         self.lowest[0, j] = np.minimum(low, rel)
@@ -529,7 +530,7 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
                 n_outside[j] += out
                 n_inside[j] += ~out
                 premise_all[j] &= premise[j]
-                margins.switch(j, phi[j], kappa_v[j], dist_old[j], out)
+                margins.switch(j, phi[j], kappa_v[j], dist_old[j], out, new_sigma == 1)
                 n_switch[j] += 1
                 k_last[j] = k
                 sigma[j] = new_sigma  # in effect from step k + 1

@@ -59,7 +59,7 @@ def margins(summary: pd.DataFrame, switches: pd.DataFrame) -> pd.DataFrame:
     outside = phi > level[robot]
 
     decrease = np.ones(n)  # the least decrease of phi_v between outside switches, over the energy spent
-    second = np.full(n, np.inf)  # the second smallest phi_v at a switch, over delta_o^2, less 1
+    second = np.full(n, np.inf)  # the second smallest phi_v at a switch to sigma = 1, / delta_o^2 - 1
     premise = np.full(n, np.inf)  # the least slack of conditions 1)-2) over switches
     # condition 1) as Theorem 1's premise states it, with the true m (the supervisor's uses m_hat)
     kappa_max = (
@@ -77,7 +77,9 @@ def margins(summary: pd.DataFrame, switches: pd.DataFrame) -> pd.DataFrame:
         kappa = switches["kappa_v"].to_numpy()[o][:-1][pair]
         np.minimum.at(decrease, robot[o][1:][pair], _share(drop, kappa))
         rel = phi / level[robot] - 1.0
-    order = np.lexsort((rel, robot))
+    # only a switch to sigma = 1 can happen inside L (3 b)): the others cannot be a second one there
+    to_1 = np.flatnonzero(switches["sigma"].to_numpy() == 1)
+    order = to_1[np.lexsort((rel[to_1], robot[to_1]))]
     rank = np.arange(len(order)) - np.searchsorted(robot[order], robot[order])  # 0-based rank per robot
     at = order[rank == 1]
     second[robot[at]] = rel[at]
