@@ -20,8 +20,12 @@ from passwmr.commands.check_claims import reduced_spec
 from passwmr.sweep import runner, team
 
 SWEEPS = Path(__file__).resolve().parent.parent / "sweeps"
+# A study is a folder with its sweep spec sweeps/<study>.toml; sweeps/falsification is measured by
+# its own script, not a sweep, and tests/test_falsify_study.py checks its README against its results.
 STUDIES = sorted(
-    p.name for p in SWEEPS.iterdir() if (p / "README.md").exists() or (p / "claims.toml").exists()
+    p.name
+    for p in SWEEPS.iterdir()
+    if ((p / "README.md").exists() or (p / "claims.toml").exists()) and p.name != "falsification"
 )
 FULL = ("robustness-sampled", "robustness-mismatch")
 
