@@ -147,3 +147,20 @@ def test_margins_agree_with_the_reference_integrators():
         np.testing.assert_array_equal(np.isfinite(a), np.isfinite(b), err_msg=column)
         finite = np.isfinite(a)
         np.testing.assert_allclose(a[finite], b[finite], rtol=0, atol=1e-7, err_msg=column)
+
+
+def test_core_margins_equal_the_reference_and_the_switch_log():
+    from robots import random_robots
+
+    from passwmr import reference
+
+    robots = random_robots(60, seed=4)
+    kw = dict(dt=2e-3, t_end=8.0, supervisor="theorem", decouple=True, log_switches=4096)
+    core, ref = passwmr.simulate(robots, **kw), reference.simulate(robots, **kw)
+    from_log = margins(core.summary.reset_index(drop=True), core.switches)
+    for column in from_log.columns:
+        a, b, c = core.summary[column].to_numpy(), ref.summary[column].to_numpy(), from_log[column].to_numpy()
+        np.testing.assert_array_equal(np.isfinite(a), np.isfinite(b), err_msg=column)
+        finite = np.isfinite(a)
+        np.testing.assert_allclose(a[finite], b[finite], rtol=0, atol=1e-7, err_msg=column)
+        np.testing.assert_array_equal(a, c, err_msg=column)  # the same floats, computed twice

@@ -75,7 +75,9 @@ def test_version(capsys):
 def test_every_command_and_option_is_described():
     parser = cli.build_parser()
     commands = next(a for a in parser._actions if a.dest == "command").choices
-    assert sorted(commands) == ["check-claims", "check-dt", "demo", "figure", "plot", "summarize", "sweep"]
+    assert sorted(commands) == [
+        "check-claims", "check-dt", "demo", "falsify", "figure", "plot", "summarize", "sweep",
+    ]  # fmt: skip
     for name, sub in commands.items():
         assert sub.description and len(sub.description) > 60, name
         for action in sub._actions:

@@ -12,7 +12,8 @@ from ._frame import frame
 SUMMARY_OUTPUTS = (
     "x", "y", "theta", "v", "w", "sigma", "phi", "kappa_v", "n_switch", "n_switch_inside",
     "t_last_switch", "t_enter", "c_m", "kappa_max", "phi_decreasing", "premise_all", "ratio_min",
-    "effort", "energy_drift", "t_inaccurate", "status",
+    "effort", "energy_drift", "t_inaccurate", "margin_phi_decreasing", "margin_at_most_one_inside",
+    "margin_premise", "margin_entered", "margin_ratio", "status",
 )  # fmt: skip
 SWITCH_COLUMNS = (
     "robot", "i", "k", "t", "sigma", "x", "y", "phi", "kappa_v", "dist", "ratio", "premise",

@@ -569,7 +569,5 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
         }  # fmt: skip
     switches = _concat(switch_chunks, _SWITCH_DTYPES)
     trajectory = None if record_every is None else _concat(traj_chunks, _TRAJ_DTYPES)
-    result = _result.build(columns, outputs, switches, trajectory)
-    for name, values in margins.columns(outputs["phi"], outputs["ratio_min"]).items():
-        result.summary[name] = values  # docs/semantics.md, "Margins" (the core's columns to come)
-    return result
+    outputs.update(margins.columns(outputs["phi"], outputs["ratio_min"]))  # docs/semantics.md, "Margins"
+    return _result.build(columns, outputs, switches, trajectory)

@@ -60,7 +60,8 @@ def evaluate_columns(box: Box, inputs: dict, first: int, claim: str, *, threads:
     }  # fmt: skip
     if len(keep):
         summary = result.summary.reset_index(drop=True)
-        m = margins(summary, result.switches)
+        # the core's margins; from the switch log where a core predates them
+        m = summary if MARGINS[0] in summary else margins(summary, result.switches)
         bounds = bound_columns(summary, np.full(len(keep), settings["decouple"]), box.spec.factor,
                                box.spec.theta_tol, world=box.spec.world is not None)  # fmt: skip
         got = {

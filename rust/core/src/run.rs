@@ -76,6 +76,24 @@ pub struct Outcome {
     /// The time of the first step that broke the energy balance; NaN if none did.
     pub t_inaccurate: f64,
     pub status: Status,
+    /// How far the run was from breaking each claim (docs/semantics.md, "Margins").
+    pub margins: Margins,
+}
+
+/// Signed margins of Theorem 1's claims: zero on the claim's boundary, negative where it failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Margins {
+    /// Least drop / (|drop| + kappa_v(t_i)) of phi_v between consecutive switches outside L; 1 if none.
+    pub phi_decreasing: f64,
+    /// Second smallest phi_v / delta_o^2 - 1 over the switches to sigma = 1; inf if fewer than two.
+    pub at_most_one_inside: f64,
+    /// Least slack min(1 - kappa_v/kappa_max, 1 - dist/delta_m) over the switches; inf if none,
+    /// NaN where kappa_max is NaN.
+    pub premise: f64,
+    /// 1 - phi_v(t_end)/delta_o^2.
+    pub entered: f64,
+    /// ratio_min / c_m - 1; inf with no switch outside L.
+    pub ratio: f64,
 }
 
 /// One switch, as logged.
@@ -131,6 +149,11 @@ struct Books {
     t_last_switch: f64,
     t_enter: f64,
     phi_last_outside: f64,
+    /// kappa_v at the last switch outside L, and the margins kept switch by switch.
+    kappa_last_outside: f64,
+    margin_decrease: f64,
+    lowest_to_1: [f64; 2],
+    margin_premise: f64,
     phi_decreasing: bool,
     premise_all: bool,
     ratio_min: f64,
@@ -150,6 +173,18 @@ struct Look {
     decision: Decision,
     /// The energy balance's relative drift since the segment began.
     drift: f64,
+}
+
+/// The slack of conditions 1)-2) at a switch, min(1 - kappa_v/kappa_max, 1 - dist/delta_m);
+/// -inf where either is NaN (kappa_max NaN: c_m unknown), which the summary reports as NaN.
+#[inline]
+fn premise_slack(kappa_v: f64, kappa_max: f64, dist: f64, delta_m: f64) -> f64 {
+    let (a, b) = (1.0 - kappa_v / kappa_max, 1.0 - dist / delta_m);
+    if a.is_nan() || b.is_nan() {
+        f64::NEG_INFINITY
+    } else {
+        a.min(b)
+    }
 }
 
 /// Gather one quantity of every robot of the pack into lanes (padding lanes repeat robot 0).
@@ -280,6 +315,10 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 t_last_switch: f64::NAN,
                 t_enter: if inside[i] { 0.0 } else { f64::NAN },
                 phi_last_outside: f64::INFINITY,
+                kappa_last_outside: f64::NAN,
+                margin_decrease: 1.0,
+                lowest_to_1: [f64::INFINITY; 2],
+                margin_premise: f64::INFINITY,
                 phi_decreasing: true,
                 premise_all: true,
                 ratio_min: f64::NAN,
@@ -490,9 +529,32 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     let new = (Lanes::splat(normal.0), Lanes::splat(normal.1));
                     let dist_new = at(|x, y| potential.dist_along(x, y, new), i, x, y);
                     let ratio = dist_new / phi.0[i].sqrt();
+                    b.margin_premise = b.margin_premise.min(premise_slack(
+                        kappa_v.0[i],
+                        kappa_max_true[i],
+                        dist.0[i],
+                        supervisor.delta_m[i],
+                    ));
+                    if sigma[i] == 1 {
+                        // only a switch to 1 can happen inside L (3 b))
+                        let rel = phi.0[i] / supervisor.level[i] - 1.0;
+                        let [low, high] = b.lowest_to_1;
+                        b.lowest_to_1 = if rel < low {
+                            [rel, low]
+                        } else {
+                            [low, high.min(rel)]
+                        };
+                    }
+                    if !inside[i] && b.phi_last_outside.is_finite() {
+                        let drop = b.phi_last_outside - phi.0[i];
+                        let scale = drop.abs() + b.kappa_last_outside;
+                        let share = if scale > 0.0 { drop / scale } else { 0.0 };
+                        b.margin_decrease = b.margin_decrease.min(share);
+                    }
                     if inside[i] {
                         b.n_switch_inside += 1;
                     } else {
+                        b.kappa_last_outside = kappa_v.0[i];
                         b.phi_decreasing &= phi.0[i] < b.phi_last_outside;
                         b.phi_last_outside = phi.0[i];
                         b.ratio_min = b.ratio_min.min(ratio);
@@ -548,10 +610,27 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             let (state, effort) = b
                 .stopped_at
                 .unwrap_or_else(|| (lane_state(&s, i), effort.0[i]));
+            let phi = at(|x, y| potential.phi_v(x, y), i, state[X], state[Y]);
+            let level = supervisor.level[i];
+            let margins = Margins {
+                phi_decreasing: b.margin_decrease,
+                at_most_one_inside: b.lowest_to_1[1],
+                premise: if b.margin_premise == f64::NEG_INFINITY {
+                    f64::NAN
+                } else {
+                    b.margin_premise
+                },
+                entered: 1.0 - phi / level,
+                ratio: if b.ratio_min.is_nan() {
+                    f64::INFINITY
+                } else {
+                    b.ratio_min / r.c_m - 1.0
+                },
+            };
             let outcome = Outcome {
                 state,
                 sigma: sigma[i],
-                phi: at(|x, y| potential.phi_v(x, y), i, state[X], state[Y]),
+                phi,
                 kappa_v: r.plant.kappa_v(state[V]),
                 n_switch: b.n_switch,
                 n_switch_inside: b.n_switch_inside,
@@ -573,6 +652,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                     Status::Ok if broken[i] => Status::Inaccurate,
                     other => other,
                 },
+                margins,
             };
             RobotRun {
                 outcome,

@@ -279,6 +279,22 @@ fn summary_columns<'py>(py: Python<'py>, outcomes: &[Outcome]) -> PyResult<Bound
     column!(d, py, "effort", o().map(|o| o.effort));
     column!(d, py, "energy_drift", o().map(|o| o.energy_drift));
     column!(d, py, "t_inaccurate", o().map(|o| o.t_inaccurate));
+    let m = || o().map(|o| o.margins);
+    column!(
+        d,
+        py,
+        "margin_phi_decreasing",
+        m().map(|m| m.phi_decreasing)
+    );
+    column!(
+        d,
+        py,
+        "margin_at_most_one_inside",
+        m().map(|m| m.at_most_one_inside)
+    );
+    column!(d, py, "margin_premise", m().map(|m| m.premise));
+    column!(d, py, "margin_entered", m().map(|m| m.entered));
+    column!(d, py, "margin_ratio", m().map(|m| m.ratio));
     d.set_item("status", o().map(|o| o.status.as_str()).collect::<Vec<_>>())?;
     Ok(d)
 }
