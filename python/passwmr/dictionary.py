@@ -94,9 +94,9 @@ _OUTPUTS = {
                      "run: RK4's error, falling as dt^4 (NaN: not checked: noise, tau_max, t_c, polar)"),
     "t_inaccurate": ("s", "first time the energy drift exceeded 1e-3 (NaN: never)"),
     "margin_phi_decreasing": ("", "least drop/(|drop| + kappa_v(t_i)) of phi between consecutive switches "
-                              "outside L: <= 0 where phi_decreasing fails; 1 with fewer than two (docs: Margins)"),
-    "margin_at_most_one_inside": ("", "second smallest phi/delta_o^2 - 1 over the switches to sigma = 1: <= 0 "
-                                  "where two switches were inside L; inf with fewer than two"),
+                              "outside L: <= 0 where phi_decreasing fails; 1 with fewer than two"),
+    "margin_at_most_one_inside": ("", "second smallest phi/delta_o^2 - 1 over the switches to sigma = 1: "
+                                  "<= 0 where two switches were inside L; inf with fewer than two"),
     "margin_premise": ("", "least min(1 - kappa_v/kappa_max, 1 - dist/delta_m) over the switches: < 0 where "
                        "premise_all fails; inf with no switch, NaN where kappa_max is NaN"),
     "margin_entered": ("", "1 - phi/delta_o^2 at t_end: < 0 outside L"),
