@@ -16,6 +16,30 @@ pub struct Switch {
     pub ratio: f64,
     /// Conditions 1) and 2) held on the true state.
     pub premise: bool,
+    /// kappa_v of the true state.
+    pub kappa_v: f64,
+    /// min(1 - kappa_v/kappa_max, 1 - dist/delta_m) on the true state, the premise's slack;
+    /// -inf where either is NaN (kappa_max NaN: c_m unknown).
+    pub slack: f64,
+    /// phi_v / delta_o^2 - 1 where the new signal is 1 (only such a switch can happen inside L,
+    /// by 3) b)); +inf otherwise.
+    pub rel_to_1: f64,
+}
+
+/// Signed margins of the claims (docs/semantics.md, "Margins"): zero on the claim's boundary,
+/// negative where it failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Margins {
+    /// Least drop / (|drop| + kappa_v(t_i)) of phi_v between consecutive switches outside L; 1 if none.
+    pub phi_decreasing: f64,
+    /// Second smallest phi_v / delta_o^2 - 1 over the switches to sigma = 1; inf if fewer than two.
+    pub at_most_one_inside: f64,
+    /// Least premise slack over the switches; inf if none, NaN where kappa_max is NaN.
+    pub premise: f64,
+    /// 1 - phi_v(t_end)/delta_o^2.
+    pub entered: f64,
+    /// ratio_min / c_m - 1; inf with no switch outside L.
+    pub ratio: f64,
 }
 
 /// The claims' measurements so far, and the log of the first switches (entries of type R).
@@ -30,6 +54,11 @@ pub struct Claims<R> {
     phi_decreasing: bool,
     premise_all: bool,
     ratio_min: f64,
+    /// kappa_v at the last switch outside L, and the margins kept switch by switch.
+    kappa_last_outside: f64,
+    margin_decrease: f64,
+    lowest_to_1: [f64; 2],
+    margin_premise: f64,
     log: Vec<R>,
     log_cap: usize,
 }
@@ -46,6 +75,22 @@ pub struct Verdict {
     pub phi_decreasing: bool,
     pub premise_all: bool,
     pub ratio_min: f64,
+    /// The margins of phi_decreasing, at_most_one_inside and premise_all ([`Margins`]).
+    pub margin_phi_decreasing: f64,
+    pub margin_at_most_one_inside: f64,
+    pub margin_premise: f64,
+}
+
+/// The slack of conditions 1)-2), min(1 - kappa_v/kappa_max, 1 - dist/delta_m); -inf where
+/// either is NaN, which the summary reports as NaN.
+#[inline]
+pub fn premise_slack(kappa_v: f64, kappa_max: f64, dist: f64, delta_m: f64) -> f64 {
+    let (a, b) = (1.0 - kappa_v / kappa_max, 1.0 - dist / delta_m);
+    if a.is_nan() || b.is_nan() {
+        f64::NEG_INFINITY
+    } else {
+        a.min(b)
+    }
 }
 
 impl<R> Claims<R> {
@@ -61,6 +106,10 @@ impl<R> Claims<R> {
             phi_decreasing: true,
             premise_all: true,
             ratio_min: f64::NAN,
+            kappa_last_outside: f64::NAN,
+            margin_decrease: 1.0,
+            lowest_to_1: [f64::INFINITY; 2],
+            margin_premise: f64::INFINITY,
             log: Vec::new(),
             log_cap,
         }
@@ -93,9 +142,23 @@ impl<R> Claims<R> {
         self.n_switch += 1;
         self.t_last_switch = at.t;
         self.premise_all &= at.premise;
+        self.margin_premise = self.margin_premise.min(at.slack);
+        let [low, high] = self.lowest_to_1;
+        self.lowest_to_1 = if at.rel_to_1 < low {
+            [at.rel_to_1, low]
+        } else {
+            [low, high.min(at.rel_to_1)]
+        };
+        if !self.inside && self.phi_last_outside.is_finite() {
+            let drop = self.phi_last_outside - at.phi;
+            let scale = drop.abs() + self.kappa_last_outside;
+            let share = if scale > 0.0 { drop / scale } else { 0.0 };
+            self.margin_decrease = self.margin_decrease.min(share);
+        }
         if self.inside {
             self.n_switch_inside += 1;
         } else {
+            self.kappa_last_outside = at.kappa_v;
             // Theorem 1: phi_v(t_i) decreases strictly from switch to switch outside the target
             self.phi_decreasing &= at.phi < self.phi_last_outside;
             self.phi_last_outside = at.phi;
@@ -119,6 +182,13 @@ impl<R> Claims<R> {
             phi_decreasing: self.phi_decreasing,
             premise_all: self.premise_all,
             ratio_min: self.ratio_min,
+            margin_phi_decreasing: self.margin_decrease,
+            margin_at_most_one_inside: self.lowest_to_1[1],
+            margin_premise: if self.margin_premise == f64::NEG_INFINITY {
+                f64::NAN
+            } else {
+                self.margin_premise
+            },
         };
         (verdict, self.log)
     }
@@ -134,6 +204,9 @@ mod tests {
             phi,
             ratio,
             premise,
+            kappa_v: 0.0,
+            slack: if premise { 0.5 } else { -0.5 },
+            rel_to_1: f64::INFINITY,
         }
     }
 

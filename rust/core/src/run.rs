@@ -11,7 +11,7 @@ use nalgebra::Vector2;
 use crate::actuator::Wheels;
 use crate::balance::Balance;
 use crate::baseline::{PolarGains, PolarLaw};
-use crate::claims::{Claims, Switch};
+use crate::claims::{Claims, Margins, Switch, premise_slack};
 use crate::control::{ControlLaw, Gains};
 use crate::drive::{Drive, Law, Options};
 use crate::integrator::rk4_step_from;
@@ -75,6 +75,8 @@ pub struct Outcome {
     /// The time of the first step that broke the energy balance; NaN if none did.
     pub t_inaccurate: f64,
     pub status: Status,
+    /// How far the run was from breaking each claim (docs/semantics.md, "Margins").
+    pub margins: Margins,
 }
 
 /// One switch, as logged.
@@ -442,11 +444,24 @@ impl<const L: usize> Step<L> {
         let dist_new = lane_at(|x, y| pack.potential.dist_along(x, y, new), i, x, y);
         let ratio = dist_new / phi.sqrt();
         let sigma = signal.sigma[i];
+        let level = pack.supervisor.level[i];
         let seen = Switch {
             t,
             phi,
             ratio,
             premise,
+            kappa_v,
+            slack: premise_slack(
+                kappa_v,
+                pack.kappa_max_true[i],
+                dist,
+                pack.supervisor.delta_m[i],
+            ),
+            rel_to_1: if sigma == 1 {
+                phi / level - 1.0
+            } else {
+                f64::INFINITY
+            },
         };
         self.claims[i].on_switch(seen, |n| SwitchRecord {
             i: n,
@@ -510,10 +525,22 @@ impl<const L: usize> Step<L> {
                     (status, lane_state(s, i), effort.0[i])
                 });
                 let (verdict, switches) = claims.finish(status);
+                let phi = lane_at(|x, y| pack.potential.phi_v(x, y), i, state[X], state[Y]);
+                let margins = Margins {
+                    phi_decreasing: verdict.margin_phi_decreasing,
+                    at_most_one_inside: verdict.margin_at_most_one_inside,
+                    premise: verdict.margin_premise,
+                    entered: 1.0 - phi / pack.supervisor.level[i],
+                    ratio: if verdict.ratio_min.is_nan() {
+                        f64::INFINITY
+                    } else {
+                        verdict.ratio_min / r.c_m - 1.0
+                    },
+                };
                 let outcome = Outcome {
                     state,
                     sigma: signal.sigma[i],
-                    phi: lane_at(|x, y| pack.potential.phi_v(x, y), i, state[X], state[Y]),
+                    phi,
                     kappa_v: r.plant.kappa_v(state[V]),
                     n_switch: verdict.n_switch,
                     n_switch_inside: verdict.n_switch_inside,
@@ -528,6 +555,7 @@ impl<const L: usize> Step<L> {
                     energy_drift,
                     t_inaccurate,
                     status,
+                    margins,
                 };
                 RobotRun {
                     outcome,
