@@ -164,3 +164,14 @@ def test_core_margins_equal_the_reference_and_the_switch_log():
         finite = np.isfinite(a)
         np.testing.assert_allclose(a[finite], b[finite], rtol=0, atol=1e-7, err_msg=column)
         np.testing.assert_array_equal(a, c, err_msg=column)  # the same floats, computed twice
+
+
+def test_the_package_face_calls_the_search_and_documents_it():
+    import passwmr
+
+    # passwmr.falsify(spec, ...) is the search (issue 13's API), its submodules stay importable
+    with pytest.raises(InvalidInputError, match="claim = 'bogus'"):
+        passwmr.falsify(NEAR, claim="bogus", budget=10)
+    assert passwmr.falsify.margins is margins
+    for argument in ("claim", "budget", "seed", "spec"):
+        assert argument in passwmr.falsify.__doc__

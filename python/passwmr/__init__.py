@@ -8,6 +8,7 @@ for the posture stabilization of a wheeled mobile robot, with a Rust core.
     passwmr.sweep.run(spec, out)         a Monte Carlo sweep into a parquet dataset
     passwmr.load(out)                    a sweep read back (robots, switches, spec)
     passwmr.plot.path / series / quantiles   figures of any Result
+    passwmr.falsify(spec, claim=...)     a counterexample search for a claim of Theorem 1
 
 The documentation site (linked from the package metadata) defines every column.
 """
@@ -39,7 +40,7 @@ if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_core._after_fork)
 
 # Submodules loaded on first touch, so that `import passwmr` stays light (matplotlib loads with plot).
-_SUBMODULES = ("presets", "rotating", "reference", "plot", "figures", "sweep", "team", "errors")
+_SUBMODULES = ("presets", "rotating", "reference", "plot", "figures", "sweep", "team", "errors", "falsify")
 
 
 def __getattr__(name: str):

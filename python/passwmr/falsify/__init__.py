@@ -13,7 +13,26 @@ files). docs/falsification.md is the guide.
 
 from __future__ import annotations
 
+import sys
+import types
+
 from .margins import CLAIMS, MARGINS, margins
 from .run import Falsification, falsify
 
 __all__ = ["CLAIMS", "MARGINS", "Falsification", "falsify", "margins"]
+
+
+class _CallableModule(types.ModuleType):
+    """`passwmr.falsify(spec, ...)` is the search itself, and `passwmr.falsify.margins` etc. stay
+    importable: a package and a function cannot share the name otherwise (the import system sets
+    the package as the attribute). Python supports assigning a module's __class__ for this."""
+
+    def __call__(self, *args, **kwargs) -> Falsification:
+        return falsify(*args, **kwargs)
+
+    @property
+    def __doc__(self):  # help(passwmr.falsify) shows the search's arguments
+        return falsify.__doc__
+
+
+sys.modules[__name__].__class__ = _CallableModule
