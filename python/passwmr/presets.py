@@ -11,8 +11,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from .errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from ._result import Result
+    from .rotating import RotatingResult
+    from .team.presets import TeamPreset
 
 __all__ = ["Preset", "get", "names"]
 
@@ -43,7 +49,7 @@ class Preset:
     settings: dict = field(repr=False)
     simulator: str = "core"
 
-    def run(self, *, reference: bool = False, **overrides):
+    def run(self, *, reference: bool = False, **overrides: Any) -> Result | RotatingResult:
         """Simulate the preset (settings updated by `overrides`, e.g. record_every=10).
 
         reference=True uses passwmr.reference.simulate instead of the Rust core ("core" presets).
@@ -137,7 +143,7 @@ def names() -> list[str]:
     return list(_BUILDERS)
 
 
-def get(name: str) -> Preset:  # fig6 is a team preset (passwmr.team.presets.TeamPreset)
+def get(name: str) -> Preset | TeamPreset:  # fig6 is a team preset
     """A fresh Preset (its dictionaries may be changed freely)."""
     try:
         return _BUILDERS[name]()

@@ -52,3 +52,21 @@ def plots() -> None:
     assert_type(passwmr.plot.path(result, 0), Figure)
     assert_type(passwmr.plot.series(result), Figure)
     assert_type(passwmr.plot.quantiles(result, "phi", q=(0.1, 0.5, 0.9)), Figure)
+
+
+def presets() -> None:
+    import passwmr.presets
+    from passwmr.rotating import RotatingResult
+
+    preset = passwmr.presets.get("fig4")
+    assert_type(preset.run(record_every=10), passwmr.Result | RotatingResult | passwmr.TeamResult)
+
+
+def sweeps(tmp: str) -> None:
+    import passwmr.sweep
+    from passwmr.sweep import Dataset, Spec, TeamDataset, TeamSpec
+
+    spec = passwmr.sweep.from_file("sweeps/default.toml")
+    assert_type(spec, Spec | TeamSpec)
+    assert_type(passwmr.sweep.run(spec, tmp, progress=False), Dataset | TeamDataset)
+    assert_type(passwmr.load(tmp), Dataset | TeamDataset)

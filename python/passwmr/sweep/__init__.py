@@ -36,6 +36,15 @@ import importlib
 import sys
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import os
+
+    from .dataset import Dataset
+    from .spec import Spec
+    from .team import TeamDataset
+    from .team_spec import TeamSpec
 
 _LAZY = {
     "Dataset": "dataset",
@@ -52,7 +61,7 @@ __all__ = [
 ]  # fmt: skip
 
 
-def load(root):
+def load(root: str | os.PathLike[str]) -> Dataset | TeamDataset:
     """Read the sweep in directory `root`.
 
     Parameters
@@ -102,7 +111,7 @@ def _kind(text_or_data):
     return ROBOTS
 
 
-def from_file(path):
+def from_file(path: str | os.PathLike[str]) -> Spec | TeamSpec:
     """Read and validate a spec file (TOML): a Spec, or a TeamSpec if it has a [team] table.
 
     `sweep.name` defaults to the file's stem. Every refusal names its key (docs: "Sweeps").
@@ -113,7 +122,7 @@ def from_file(path):
     return _kind(text).parse(text, default_name=name)
 
 
-def from_dict(data: Mapping, *, name: str = "sweep"):
+def from_dict(data: Mapping[str, object], *, name: str = "sweep") -> Spec | TeamSpec:
     """Validate a spec given as nested dictionaries, the tables of the TOML file
     (``{"sweep": {...}, "params": {...}, "initial": {...}}``): a Spec, or a TeamSpec with a "team" table.
 
@@ -123,8 +132,9 @@ def from_dict(data: Mapping, *, name: str = "sweep"):
     return _kind(data).parse(data, default_name=name)
 
 
-def run(spec_or_path, out, *, progress: bool = True, threads: int | None = None, dask=None,
-        chunk: int | None = None):  # fmt: skip
+def run(spec_or_path: str | os.PathLike[str] | Spec | TeamSpec | Mapping[str, object],
+        out: str | os.PathLike[str], *, progress: bool = True, threads: int | None = None,
+        dask: object = None, chunk: int | None = None) -> Dataset | TeamDataset:  # fmt: skip
     """Run (or finish) a sweep into directory `out` and return it read back, as `load(out)` does.
 
     Parameters

@@ -5,10 +5,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
 from ._columns import TEAM_DEFAULTS
+
+if TYPE_CHECKING:
+    from ._result import TeamResult
 
 __all__ = ["TeamPreset", "fig6"]
 
@@ -22,7 +26,7 @@ class TeamPreset:
     robots: pd.DataFrame
     settings: dict = field(default_factory=dict)
 
-    def run(self, *, reference: bool = False, **overrides):
+    def run(self, *, reference: bool = False, **overrides: Any) -> TeamResult:
         """Simulate the team (settings updated by `overrides`, e.g. t_end=10.0); a TeamResult.
 
         reference=True uses passwmr.team.reference.simulate_team (pure numpy) instead of the core.
