@@ -60,11 +60,20 @@ def s3():
     server.stop()
 
 
+def _cluster():
+    return distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
+
+
 @pytest.fixture(scope="module")
 def cluster(s3):
-    with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
-    ) as local, distributed.Client(local) as client:  # fmt: skip
+    with _cluster() as local, distributed.Client(local) as client:
+        yield client
+
+
+@pytest.fixture
+def own_cluster(s3):
+    """A cluster for one test that kills a worker: the shared one is left as it was."""
+    with _cluster() as local, distributed.Client(local) as client:
         yield client
 
 
@@ -123,8 +132,9 @@ def test_workers_or_the_client_write_to_a_shared_directory_the_local_dataset(
 @pytest.mark.parametrize("where", ["s3", "shared"])
 @pytest.mark.parametrize("when", ["executing", "memory"])
 def test_a_worker_killed_mid_chunk_or_before_its_report_loses_and_duplicates_nothing(
-    s3, cluster, reference, tmp_path, where, when
+    s3, own_cluster, reference, tmp_path, where, when
 ):
+    cluster = own_cluster
     """when = executing: killed as its chunk starts; memory: killed with its attempt written but
     not reported, so that attempt is never committed and the rerun's is."""
     marker = tmp_path / "killed"
