@@ -3,19 +3,21 @@ mid-sweep has its tasks rerun, nothing lost or written twice; the client killed,
 
 from __future__ import annotations
 
+import inspect
 import io
 import os
 import random
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from passwmr import InvalidInputError, PasswmrError
+from passwmr import InvalidInputError, PasswmrError, sweep
 from passwmr.sweep import load, parse, runner
 
 distributed = pytest.importorskip("distributed")
@@ -217,3 +219,66 @@ def test_bad_cluster_arguments_and_a_missing_dask_are_named(tmp_path, monkeypatc
     with pytest.raises(ImportError, match=r"pip install 'passwmr\[dask\]'") as info:
         on_dask.run(parse(SPEC), tmp_path / "c", "local:2", progress=False)
     assert isinstance(info.value, on_dask.DaskMissingError)
+
+
+def test_a_cluster_without_workers_stops_the_run_by_name_and_a_rerun_finishes(reference, tmp_path):
+    """The scheduler keeps queued tasks while no worker is left; the run must not wait forever."""
+    out = tmp_path / "out"
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
+    ) as cluster, distributed.Client(cluster) as client:  # fmt: skip
+
+        def retire_when_a_part_is_written() -> None:
+            deadline = time.monotonic() + 60
+            while not list((out / "robots").glob("part-*.parquet")) and time.monotonic() < deadline:
+                time.sleep(0.01)
+            cluster.scale(0)
+
+        retire = threading.Thread(target=retire_when_a_part_is_written, daemon=True)
+        retire.start()
+        started = time.monotonic()
+        stranded = r"the Dask cluster has had no worker for 2 s; the \d+ finished chunks are kept in "
+        with pytest.raises(PasswmrError, match=stranded) as info:
+            sweep.run(spec_file(tmp_path), out, dask=client, chunk=CHUNK, progress=False, patience=2.0)
+        assert str(info.value).endswith("start workers and run the same command again to finish")
+        retire.join()
+        assert time.monotonic() - started < 60  # a few seconds of patience, not forever
+        kept = len(list((out / "robots").glob("part-*.parquet")))
+        assert 1 <= kept < -(-parse(SPEC).n_robots // CHUNK)
+        cluster.scale(1)
+        client.wait_for_workers(1, timeout=60)
+        resumed = sweep.run(spec_file(tmp_path), out, dask=client, chunk=CHUNK, progress=False)
+    assert_same_dataset(resumed, reference)
+
+
+def spec_file(tmp_path):
+    path = tmp_path / "spec.toml"
+    path.write_text(SPEC)
+    return path
+
+
+def test_patience_and_write_on_are_checked_before_anything_runs(tmp_path):
+    with pytest.raises(InvalidInputError, match=r"patience = 0: must be > 0 seconds"):
+        on_dask.run(parse(SPEC), tmp_path / "a", "local:1", patience=0, progress=False)
+    with pytest.raises(InvalidInputError, match=r"write_on = 'workers': only with dask"):
+        sweep.run(parse(SPEC), tmp_path / "a", write_on="workers", progress=False)
+    assert inspect.signature(sweep.run).parameters["patience"].default == on_dask.PATIENCE
+    command = [
+        sys.executable,
+        "-m",
+        "passwmr.cli",
+        "sweep",
+        str(spec_file(tmp_path)),
+        "--out",
+        str(tmp_path / "a"),
+    ]
+    alone = subprocess.run([*command, "--patience", "5"], capture_output=True, text=True)
+    assert alone.returncode == 2 and "--patience 5: only with --dask" in alone.stderr
+    negative = subprocess.run(
+        [*command, "--patience", "-1", "--dask", "local:1"], capture_output=True, text=True
+    )
+    assert (
+        negative.returncode == 2
+        and "--patience -1: must be >= 0 seconds (0 waits forever)" in negative.stderr
+    )
+    assert not (tmp_path / "a").exists()

@@ -55,6 +55,14 @@ def register(subparsers) -> None:
         "default for a URL; needs --out reachable from every worker)",
     )
     p.add_argument(
+        "--patience",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="with --dask, how long the cluster may have no worker before the run stops, keeping what "
+        "is committed (default 300; 0 waits forever, e.g. for an adaptive cluster's queued jobs)",
+    )
+    p.add_argument(
         "--yes",
         action="store_true",
         help=f"run even a sweep above the size limit ({MAX_ROBOT_STEPS:.0e} robot-steps, or more disk than"
@@ -159,6 +167,12 @@ def _write_on_needs_dask(args) -> None:
 
     if args.write_on is not None and args.dask is None:
         raise InvalidInputError(f"--write-on {args.write_on}: only with --dask (a local run writes itself)")
+    if args.patience is not None and args.dask is None:
+        raise InvalidInputError(
+            f"--patience {args.patience:g}: only with --dask (a local run has no workers to wait for)"
+        )
+    if args.patience is not None and args.patience < 0:
+        raise InvalidInputError(f"--patience {args.patience:g}: must be >= 0 seconds (0 waits forever)")
 
 
 def _run_team(args) -> None:
@@ -188,7 +202,8 @@ def _on_dask(args, parsed, chunk: int) -> None:
     from ..sweep import distributed
 
     threads = 1 if args.threads is None else args.threads
+    patience = distributed.PATIENCE if args.patience is None else (args.patience or None)
     distributed.run(
         parsed, args.out, args.dask, chunk=chunk, threads=threads, progress=not args.no_progress,
-        write_on=args.write_on,
+        write_on=args.write_on, patience=patience,
     )  # fmt: skip

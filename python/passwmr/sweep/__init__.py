@@ -134,7 +134,8 @@ def from_dict(data: Mapping[str, object], *, name: str = "sweep") -> Spec | Team
 
 def run(spec_or_path: str | os.PathLike[str] | Spec | TeamSpec | Mapping[str, object],
         out: str | os.PathLike[str], *, progress: bool = True, threads: int | None = None,
-        dask: object = None, chunk: int | None = None) -> Dataset | TeamDataset:  # fmt: skip
+        dask: object = None, chunk: int | None = None, write_on: str | None = None,
+        patience: float | None = 300.0) -> Dataset | TeamDataset:  # fmt: skip
     """Run (or finish) a sweep into directory `out` and return it read back, as `load(out)` does.
 
     Parameters
@@ -159,12 +160,20 @@ def run(spec_or_path: str | os.PathLike[str] | Spec | TeamSpec | Mapping[str, ob
         Robots per chunk (default: about 6.7e7 robot-steps, a power of two from 1024 to 65536
         robots; 1024 with `dask`), teams for a team sweep (64): the unit of resume and of writing.
         The dataset does not depend on it.
+    write_on : "client", "workers" or None, default None
+        With `dask`, who writes the parts: this process, or each worker its own chunks, committed
+        from their reports (`out` must then be reachable from every worker: a shared directory or
+        an fsspec URL). None: "workers" for a URL, "client" for a directory (docs/dask.md).
+    patience : float or None, default 300
+        With `dask`, seconds the cluster may have no worker before the run stops with a
+        PasswmrError, keeping what is committed; None waits forever.
 
     Returns
     -------
     Dataset or TeamDataset
         The same object as ``passwmr.load(out)``.
     """
+    from ..errors import InvalidInputError
     from . import engine
     from .team_spec import TeamSpec
 
@@ -174,8 +183,10 @@ def run(spec_or_path: str | os.PathLike[str] | Spec | TeamSpec | Mapping[str, ob
         from . import distributed
 
         distributed.run(parsed, out, dask, chunk=chunk, threads=1 if threads is None else threads,
-                        progress=progress)  # fmt: skip
+                        progress=progress, write_on=write_on, patience=patience)  # fmt: skip
         return load(out)
+    if write_on is not None:
+        raise InvalidInputError(f"write_on = {write_on!r}: only with dask (a local run writes itself)")
     with engine.plan(kind, parsed, out, chunk=chunk, threads=threads) as ready:
         bar = _bar(ready.total, ready.done, parsed.name) if progress else None
         design = kind.design(parsed)

@@ -53,6 +53,7 @@ from .storage import Url, location
 LOCAL = "local:"
 WRITE_ON = ("client", "workers")
 _REFRESH = 1.0  # seconds between looks at the cluster's size, which may grow or shrink
+PATIENCE = 300.0  # seconds without a worker before a run gives up (the scheduler would wait forever)
 
 
 class DaskMissingError(PasswmrError, ImportError):
@@ -70,6 +71,7 @@ def run(
     progress: bool | None = True,
     stream=None,
     write_on: str | None = None,
+    patience: float | None = PATIENCE,
 ) -> Store:
     """Run (or finish) `spec` (of robots, or of teams: team.TeamSpec) into `out` (a directory or an
     fsspec URL) on a Dask cluster; returns the finished Store.
@@ -80,12 +82,17 @@ def run(
     worker thread. `in_flight` bounds the chunks submitted and not yet committed (default: twice
     the cluster's threads, at least 4), which bounds the results held in memory. `write_on` is
     "client" or "workers" (module docstring); the default is "workers" for a URL, else "client".
+    `patience` is how long (seconds) the cluster may have no worker before the run stops with a
+    named error, keeping what is committed (None: wait for workers forever, e.g. an adaptive
+    cluster whose jobs queue for hours).
     """
     _target(cluster)  # a wrong argument is named before anything runs
     if threads is not None and threads < 1:
         raise InvalidInputError(f"threads = {threads}: must be >= 1")
     if in_flight is not None and in_flight < 1:
         raise InvalidInputError(f"in_flight = {in_flight}: must be >= 1")
+    if patience is not None and not patience > 0:
+        raise InvalidInputError(f"patience = {patience}: must be > 0 seconds (or None: wait forever)")
     write_on = default_write_on(out) if write_on is None else write_on
     if write_on not in WRITE_ON:
         raise InvalidInputError(f"--write-on {write_on}: expected {' or '.join(WRITE_ON)}")
@@ -98,7 +105,8 @@ def run(
                 task, args = (stage_chunk, (_shared(ready.store.root), ready.meta))
                 if write_on == "client":
                     task, args = compute_chunk, ()
-                with closing(_results(client, kind, ready, threads, in_flight, task, args)) as results:
+                pace = (threads, in_flight, patience)
+                with closing(_results(client, kind, ready, pace, task, args)) as results:
                     return _write_all(ready, results, progress, stream)
         except PasswmrError:
             raise
@@ -106,6 +114,11 @@ def run(
             if not _lost(exc):
                 raise
             done = len(ready.store.finished())
+            if isinstance(exc, _Stranded):
+                raise PasswmrError(
+                    f"{exc}; the {done} finished chunks are kept in {ready.store.root}: start workers"
+                    " and run the same command again to finish"
+                ) from None
             why = _one_line(exc) if isinstance(exc, _Lost) else f"{type(exc).__name__}: {_one_line(exc)}"
             raise PasswmrError(
                 f"the Dask cluster stopped answering ({why}); the"
@@ -278,10 +291,12 @@ def _shared(root) -> str:
     return str(root) if isinstance(root, Url) else str(Path(root).absolute())
 
 
-def _results(client, kind: engine.Kind, ready: engine.Plan, threads, in_flight, task, args: tuple):
+def _results(client, kind: engine.Kind, ready: engine.Plan, pace: tuple, task, args: tuple):
     """Yield (start, stop, payload) as tasks `task(kind, text, start, stop, threads, *args)` finish,
-    keeping a bounded number in flight; every worker's versions are checked."""
+    keeping a bounded number in flight; every worker's versions are checked.
+    `pace` is (threads, in_flight, patience) of `run`."""
     distributed = _distributed()
+    threads, in_flight, patience = pace
     text, key = ready.spec.to_toml(), spec_key(ready.spec)
     # Two clients asking for one chunk share its task when the client writes (the result is data).
     # A writing task is this run's own: its attempt is staged for this run to commit, and a run
@@ -308,7 +323,7 @@ def _results(client, kind: engine.Kind, ready: engine.Plan, threads, in_flight, 
 
     try:
         top_up()
-        for future, result in finished:
+        for future, result in _arrivals(finished, client, patience):
             _, a, b = pending[future.key]
             if future.status == "cancelled" or isinstance(result, BaseException):
                 raise _Lost(f"{kind.noun} {a}..{b - 1}: the task was {future.status} ({_one_line(result)})")
@@ -337,9 +352,34 @@ def _results(client, kind: engine.Kind, ready: engine.Plan, threads, in_flight, 
                 pass
 
 
+def _arrivals(finished, client, patience: float | None):
+    """(future, result) pairs of `finished` (an as_completed with results) as they arrive, as
+    iterating it gives them, but raising _Stranded once the cluster has had no worker for
+    `patience` seconds: a scheduler whose workers all died keeps the tasks queued and never fails them."""
+    alone_since, looked = None, -float("inf")
+    while not finished.is_empty():
+        if finished.has_ready():
+            yield next(finished)
+            continue
+        now = time.monotonic()
+        if patience is not None and now - looked >= _REFRESH:
+            looked = now
+            if client.nthreads():
+                alone_since = None
+            elif alone_since is None:
+                alone_since = now
+            elif now - alone_since >= patience:
+                raise _Stranded(f"the Dask cluster has had no worker for {patience:g} s")
+        time.sleep(0.01)  # as_completed's own iteration polls too (every 0.1 s)
+
+
 class _Lost(Exception):
     """A chunk's future came back cancelled: the scheduler forgot it (restarted, killed) or
     another client cancelled it."""
+
+
+class _Stranded(_Lost):
+    """The cluster has had no worker for longer than the run's patience."""
 
 
 def _lost(exc: BaseException) -> bool:
