@@ -4,17 +4,13 @@ tables for any chunk size or thread count, resume after SIGKILL, refusals, summa
 from __future__ import annotations
 
 import math
-import os
 import re
-import signal
-import subprocess
 import sys
-import time
 
 import numpy as np
 import pandas as pd
-import pyarrow.parquet as pq
 import pytest
+from interrupt import kill_then_resume
 
 from passwmr import InvalidInputError, cli
 from passwmr.sweep import load, parse, runner, team
@@ -314,33 +310,8 @@ def test_resume_after_sigkill_gives_the_uninterrupted_dataset(tmp_path):
         "--chunk",
         "4",
     ]
-    env = {**os.environ, "PYTHONHASHSEED": "0"}
-    n_chunks = -(-team.parse(RESUME).n_teams // 4)
-    seen = 0
-    for _ in range(2):  # two kills, each as soon as the run has written a part of its own
-        proc = subprocess.Popen(command, stderr=subprocess.DEVNULL, env=env)
-        try:
-            deadline = time.monotonic() + 120
-            while len(list((out / "teams").glob("part-*.parquet"))) <= seen:
-                assert proc.poll() is None, "the sweep ended before it wrote a part"
-                assert time.monotonic() < deadline, "no part written in 120 s"
-                time.sleep(0.005)
-            assert proc.poll() is None, "the sweep finished before it could be killed; make RESUME larger"
-        finally:
-            proc.send_signal(signal.SIGKILL)
-            proc.wait()
-        parts = sorted((out / "teams").glob("part-*.parquet"))
-        assert seen < len(parts) < n_chunks
-        seen = len(parts)
-        for part in parts:  # no partial file is ever visible
-            pq.read_table(part)
-    kept = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in (out / "teams").glob("part-*.parquet")}
-    subprocess.run(command, check=True, stderr=subprocess.DEVNULL, env=env)
+    kill_then_resume(command, out / "teams", kills=2, n_chunks=-(-team.parse(RESUME).n_teams // 4))
     resumed = load(out)
-    for name, stamp in kept.items():  # finished chunks were kept, not run again
-        path = out / "teams" / name
-        assert (path.stat().st_ino, path.stat().st_mtime_ns) == stamp
-    assert not list(out.rglob(".*.tmp"))
 
     whole = tmp_path / "whole"
     team.run(team.parse(RESUME), whole, chunk=100, progress=False)
