@@ -16,6 +16,7 @@ import os
 import numpy as np
 
 from ._core import simulate as _core_simulate
+from ._core import validate as _core_validate
 from ._result import Result, build
 from ._robots import to_columns
 from ._types import Robots
@@ -59,6 +60,22 @@ def simulate(
     limit, sensor noise, sampled-data control); the run takes n_steps = round(t_end/dt) steps, so
     it ends at n_steps*dt, and its limits are in "Limits of a run" there.
     """
+    columns, summary, switches, trajectory = run_columns(
+        robots, dt=dt, t_end=t_end, supervisor=supervisor, decouple=decouple, log_switches=log_switches,
+        record_every=record_every, threads=threads, controller=controller, world=world,
+    )  # fmt: skip
+    result = build(columns, summary, switches, trajectory, handed_over=True)
+    if hasattr(robots, "index") and hasattr(robots, "columns"):  # a DataFrame: keep its index
+        result.summary.index = robots.index.copy()
+    return result
+
+
+def run_columns(
+    robots, *, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller, world
+) -> tuple[dict, dict, dict, dict | None]:
+    """`simulate` without its result frames: the input columns (to_columns, compact) and the core's
+    summary, switches and trajectory dictionaries of numpy arrays (the status a list of str). The
+    sweep hands these to Arrow itself: a frame per call cost more than the core on short horizons."""
     args = settings(dt, t_end, decouple, log_switches, record_every, threads)
     columns = to_columns(robots, compact=True)
     n = max(len(v) for v in columns.values())
@@ -72,10 +89,19 @@ def simulate(
             args["log_switches"], args["record_every"], args["threads"], str(controller),
             None if world is None else world.as_dict(),
         )  # fmt: skip
-    result = build(columns, summary, switches, trajectory, handed_over=True)
-    if hasattr(robots, "index") and hasattr(robots, "columns"):  # a DataFrame: keep its index
-        result.summary.index = robots.index.copy()
-    return result
+    return columns, summary, switches, trajectory
+
+
+def validate_columns(robots, *, dt, t_end, supervisor, log_switches, threads, controller, world) -> None:
+    """Refuse what `simulate` would refuse of these robots and settings, without running them (the
+    core's own checks: the columns, the settings, the step guard, the bound (15))."""
+    args = settings(dt, t_end, True, log_switches, None, threads)
+    with core_errors():
+        _core_validate(
+            to_columns(robots, compact=True), args["dt"], args["t_end"], str(supervisor),
+            args["log_switches"], None, args["threads"], controller=str(controller),
+            world=None if world is None else world.as_dict(),
+        )  # fmt: skip
 
 
 class core_errors:

@@ -25,6 +25,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 import pandas as pd
 
@@ -50,7 +52,7 @@ _READ = (
 
 
 def bound_columns(
-    summary: pd.DataFrame,
+    summary: pd.DataFrame | Mapping[str, np.ndarray],
     decouple: np.ndarray,
     factor: float,
     theta_tol: float,
@@ -58,9 +60,10 @@ def bound_columns(
     polar: bool = False,
     world: bool = False,
 ) -> dict:
-    """The BOUND_COLUMNS for a summary of `simulate` (with `decouple` per robot); `polar`: the
-    robots ran the baseline; `world`: they ran in a sphere world."""
-    s = {k: summary[k].to_numpy() for k in _READ}  # only these: a column look-up costs ~20 us
+    """The BOUND_COLUMNS for a summary of `simulate` (a frame, or its columns by name: the sweep's
+    rows; with `decouple` per robot); `polar`: the robots ran the baseline; `world`: they ran in a
+    sphere world."""
+    s = {k: np.asarray(summary[k]) for k in _READ}  # only these: a frame's column look-up costs ~20 us
     alpha = np.sqrt(2.0 / s["k_v"])
     c_m = s["c_m"]
     with np.errstate(invalid="ignore"):  # a diverged robot's state may be inf or NaN

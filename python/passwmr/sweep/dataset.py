@@ -65,6 +65,7 @@ PART_KEY = b"passwmr.part"
 _PART = re.compile(r"^part-(\d{12})-(\d{12})\.parquet$")
 _TMP = re.compile(r"^\.(part-\d{12}-\d{12}\.parquet|sweep\.toml)\.tmp$")
 _OURS = (SPEC_FILE, LOCK_FILE, f".{SPEC_FILE}.tmp", STAGED)  # files of DIR itself that the store writes
+Table = pa.Table | pd.DataFrame  # a chunk's rows, as the store writes them
 
 
 def part_name(start: int, stop: int) -> str:
@@ -287,15 +288,13 @@ class Store:
     def finished(self) -> list[tuple[int, int]]:
         return [(a, b) for a, b, _ in self._parts(self.robots_dir)]
 
-    def write(self, start: int, stop: int, robots: pd.DataFrame, switches: pd.DataFrame, meta: dict) -> None:
+    def write(self, start: int, stop: int, robots: Table, switches: Table, meta: dict) -> None:
         """Write one chunk here (the client, or a local run): switches part first, robots part last."""
         name = part_name(start, stop)
         for folder, frame, part_meta in _tables(self, start, stop, robots, switches, meta):
             _write_parquet(folder / name, frame, part_meta)
 
-    def stage(
-        self, start: int, stop: int, robots: pd.DataFrame, switches: pd.DataFrame, meta: dict, token: str
-    ) -> dict:
+    def stage(self, start: int, stop: int, robots: Table, switches: Table, meta: dict, token: str) -> dict:
         """Write one chunk as attempt `token` (a worker), under DIR/.staged/TOKEN/; return the report
         the client commits it from: the range, the row counts and the md5 of each file."""
         name, report = part_name(start, stop), {"start": start, "stop": stop, "token": token, "md5": {}}
@@ -375,9 +374,9 @@ def metadata(spec: Spec, run: dict) -> dict[bytes, bytes]:
     }
 
 
-def schemas(robots: pd.DataFrame, switches: pd.DataFrame) -> tuple[pa.Schema, pa.Schema]:
+def schemas(robots: Table, switches: Table) -> tuple[pa.Schema, pa.Schema]:
     """The arrow schemas the parts of these two tables get (what `repair` compares against)."""
-    return tuple(pa.Schema.from_pandas(f, preserve_index=False).remove_metadata() for f in (robots, switches))
+    return tuple(_arrow(t).schema.remove_metadata() for t in (robots, switches))
 
 
 def _same_schema(a: pa.Schema, b: pa.Schema) -> bool:
@@ -412,22 +411,29 @@ def _line(exc: BaseException) -> str:
     return text[0] if text else type(exc).__name__
 
 
-def _table(frame: pd.DataFrame, meta: dict) -> pa.Table:
-    table = pa.Table.from_pandas(frame, preserve_index=False)
+def _arrow(rows: Table) -> pa.Table:
+    """A chunk's rows as Arrow: the robot kind builds them so; a frame (teams, a user's) converted."""
+    return rows if isinstance(rows, pa.Table) else pa.Table.from_pandas(rows, preserve_index=False)
+
+
+def _table(rows: Table, meta: dict) -> pa.Table:
+    table = _arrow(rows)
     return table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
 
 
-_PARQUET = {"compression": "zstd", "write_page_checksum": True}
+# No dictionary encoding: a part's float columns are nearly all distinct (or constant, which
+# zstd takes as well), so the dictionaries cost ~30 % of the encoding and made parts larger.
+_PARQUET = {"compression": "zstd", "write_page_checksum": True, "use_dictionary": False}
 
 
-def _encode(frame: pd.DataFrame, meta: dict) -> bytes:
+def _encode(frame: Table, meta: dict) -> bytes:
     """A part's parquet bytes, as `_write_parquet` writes them."""
     sink = pa.BufferOutputStream()
     pq.write_table(_table(frame, meta), sink, **_PARQUET)
     return sink.getvalue().to_pybytes()
 
 
-def _write_parquet(path: Path | Url, frame: pd.DataFrame, meta: dict) -> None:
+def _write_parquet(path: Path | Url, frame: Table, meta: dict) -> None:
     if isinstance(path, Url):  # an object store's put is atomic: no temporary
         _remote_put(path, _encode(frame, meta))
         return

@@ -24,6 +24,7 @@ count, or number of interruptions.
 from __future__ import annotations
 
 import datetime as _dt
+import itertools
 import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -31,6 +32,7 @@ from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 
 from .._core import __version__
 from .._simulate import MAX_THREADS, integer
@@ -42,6 +44,8 @@ from .spec import differences
 
 MAX_CHUNK = 1 << 24  # items per part
 
+Table = pa.Table | pd.DataFrame  # a chunk's rows: Arrow from the robot kind, pandas from the team kind
+
 
 @dataclass(frozen=True)
 class Call:
@@ -50,7 +54,7 @@ class Call:
     spec key and the item."""
 
     run: Callable[[int | None], Any]
-    rows: Callable[[Any], tuple[pd.DataFrame, pd.DataFrame]]
+    rows: Callable[[Any], tuple[Table, Table]]
     named: Callable[[InvalidInputError], InvalidInputError]
 
 
@@ -106,8 +110,9 @@ def simulate_chunk(
     design: sampling.Design | None = None,
     *,
     threads: int | None = None,
-) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The items and switches tables of items start..stop-1, in id order."""
+) -> tuple[Table, Table]:
+    """The items and switches tables of items start..stop-1, in id order: Arrow tables where the
+    kind's calls give Arrow tables (robots), frames where they give frames (teams)."""
     design = kind.design(spec) if design is None else design
     items, switches = [], []
     for call in kind.calls(spec, start, stop, design, probe=False):
@@ -115,11 +120,54 @@ def simulate_chunk(
         items.append(rows)
         switches.append(log)
     key = kind.id_column
+    if isinstance(items[0], pa.Table):
+        return _in_order(items, (key,)), _in_order(switches, ("i", key))
     items = pd.concat(items, ignore_index=True).sort_values(key, kind="stable", ignore_index=True)
     switches = pd.concat(switches, ignore_index=True).sort_values(
         [key, "i"], kind="stable", ignore_index=True
     )
     return items, switches
+
+
+def _in_order(tables: list[pa.Table], keys: tuple[str, ...]) -> pa.Table:
+    """The tables' rows in one table, sorted by `keys` (the last the primary), stably, as pandas'
+    concat and sort_values did. Each numeric or boolean column is scattered by numpy straight
+    into its place (Arrow's take of a concatenated table cost ~10x as much), strings are taken."""
+    key_columns = [np.concatenate([t.column(k).to_numpy() for t in tables]) for k in keys]
+    order = np.lexsort(key_columns)
+    if np.array_equal(order, np.arange(len(order))):
+        return tables[0] if len(tables) == 1 else pa.concat_tables(tables).combine_chunks()
+    place = np.empty_like(order)
+    place[order] = np.arange(len(order))  # row r of the concatenation goes to place[r]
+    bounds = np.cumsum([0] + [t.num_rows for t in tables])
+    targets = [_as_slice(place[a:b]) for a, b in itertools.pairwise(bounds)]
+    schema = tables[0].schema
+    columns = []
+    for j, field in enumerate(schema):
+        parts = [t.column(j) for t in tables]
+        if _numpy_kind(field.type) and not any(c.null_count for c in parts):
+            out = np.empty(len(order), dtype=field.type.to_pandas_dtype())
+            for target, c in zip(targets, parts, strict=True):
+                out[target] = c.to_numpy()
+            columns.append(out)
+        else:
+            columns.append(pa.chunked_array([c for p in parts for c in p.chunks], field.type).take(order))
+    return pa.table(columns, schema=schema)
+
+
+def _as_slice(where: np.ndarray) -> slice | np.ndarray:
+    """Positions as a slice where they step evenly (an arm's robots: every n_arms-th row), which
+    numpy copies several times faster than it scatters by an index array."""
+    if len(where) < 2:
+        return where
+    step = int(where[1] - where[0])
+    if step > 0 and np.array_equal(where, where[0] + step * np.arange(len(where))):
+        return slice(int(where[0]), int(where[-1]) + 1, step)
+    return where
+
+
+def _numpy_kind(kind: pa.DataType) -> bool:
+    return pa.types.is_floating(kind) or pa.types.is_integer(kind) or pa.types.is_boolean(kind)
 
 
 def validate(kind: Kind, spec, *, threads: int | None = None, stop: int | None = None) -> None:

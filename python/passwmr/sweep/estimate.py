@@ -41,16 +41,17 @@ def size_of(n, robot_steps, ran, seconds, robots, switches, scale, log_switches,
     """A Size from a calibration that ran `ran` robot-steps of `k` items in `seconds`; the switch
     log of the whole run is taken as the calibration's, `scale` times longer, capped by log_switches."""
 
-    def parquet_bytes(frame):
+    def parquet_bytes(table):
         sink = io.BytesIO()
-        pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), sink, compression="zstd")
+        pq.write_table(table, sink, compression="zstd")
         return sink.tell()
 
     def marginal(frame):  # bytes per row past a part's fixed cost (footer, schema, spec)
-        if len(frame) < 2:
-            return parquet_bytes(frame) / max(len(frame), 1), 0.0
-        half = len(frame) // 2
-        whole, first = parquet_bytes(frame), parquet_bytes(frame.iloc[:half])
+        table = frame if isinstance(frame, pa.Table) else pa.Table.from_pandas(frame, preserve_index=False)
+        if len(table) < 2:
+            return parquet_bytes(table) / max(len(table), 1), 0.0
+        half = len(table) // 2
+        whole, first = parquet_bytes(table), parquet_bytes(table.slice(0, half))
         per_row = max(whole - first, 0) / (len(frame) - half)
         return per_row, max(whole - per_row * len(frame), 0.0)
 

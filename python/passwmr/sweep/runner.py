@@ -14,9 +14,10 @@ from collections.abc import Iterable
 from dataclasses import replace
 
 import numpy as np
-import pandas as pd
+import pyarrow as pa
 
-from .._simulate import simulate
+from .._result import SUMMARY_OUTPUTS, SWITCH_COLUMNS
+from .._simulate import run_columns, validate_columns
 from ..errors import InvalidInputError, compact_numbers, value_text
 from . import engine, sampling
 from .bounds import CLAIMS, bound_columns
@@ -74,12 +75,21 @@ class Robots:
         """One call of `simulate` per arm present among robots start..stop-1."""
         where, cols = sampling.robots(spec, start, stop, design)
         for arm, setting in enumerate(spec.arm_settings):
-            mask = where.arm == arm
-            if mask.any():
-                yield _arm_call(spec, where, cols, mask, arm, setting, probe)
+            rows = _evenly(np.flatnonzero(where.arm == arm))
+            if len(where.arm[rows]):
+                yield _arm_call(spec, where, cols, rows, arm, setting, probe)
 
 
 ROBOTS = Robots()
+
+
+def _evenly(rows: np.ndarray) -> slice | np.ndarray:
+    """An arm's rows of a chunk (robot % n_arms): as a slice, since numpy copies the columns
+    through a slice several times faster than through a mask or an index array."""
+    if len(rows) > 1 and np.array_equal(rows, rows[0] + (rows[1] - rows[0]) * np.arange(len(rows))):
+        return slice(int(rows[0]), int(rows[-1]) + 1, int(rows[1] - rows[0]))
+    return rows
+
 
 # A chunk's fixed costs (a call of the core per arm, the column look-ups, two parquet files) are
 # ~10 ms: chunks of 1024 robots of 1 s each spent more there than in the core. The default chunk is
@@ -98,55 +108,69 @@ def default_chunk(spec: Spec) -> int:
     return 1 << min(max(fits.bit_length() - 1, 10), 16)
 
 
-def _arm_call(spec: Spec, where: sampling.Ids, cols: dict, mask, arm: int, setting, probe: bool) -> Call:
+def _arm_call(spec: Spec, where: sampling.Ids, cols: dict, at, arm: int, setting, probe: bool) -> Call:
     settings = spec.settings(arm)
-    if probe:
-        settings = {**settings, "t_end": spec.dt}
 
     def run(threads):
-        return simulate(
-            sampling.simulate_inputs(cols, mask), **settings, log_switches=0 if probe else spec.log_switches,
-            threads=threads,
-        )  # fmt: skip
+        inputs = sampling.simulate_inputs(cols, at)
+        if probe:  # the core's checks of every robot, without a step or a result
+            checked = {k: v for k, v in settings.items() if k not in ("decouple", "t_end")}
+            return validate_columns(inputs, **checked, t_end=spec.dt, log_switches=0, threads=threads)
+        return run_columns(inputs, **settings, log_switches=spec.log_switches, record_every=None,
+                           threads=threads)  # fmt: skip
 
     return Call(
         run,
-        lambda result: _rows(spec, where, cols, mask, setting, result),
-        lambda exc: _named(spec, exc, where, mask, setting.supervisor),
+        lambda outputs: _rows(spec, where, cols, at, setting, outputs),
+        lambda exc: _named(spec, exc, where, at, setting.supervisor),
     )
 
 
-def _rows(
-    spec: Spec, where: sampling.Ids, cols: dict, mask, setting, result
-) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The robots rows of one arm's result (ids, polar start, summary, bound columns) and its switches."""
-    summary = result.summary
-    n = len(summary)
+def _rows(spec: Spec, where: sampling.Ids, cols: dict, at, setting, outputs) -> tuple[pa.Table, pa.Table]:
+    """The robots rows of one arm's run (ids, polar start, inputs, summary, bound columns) and its
+    switches, as Arrow tables straight from the core's arrays (no pandas frame on the way: the
+    columns and dtypes are those simulate's summary has, and a part's schema is the same)."""
+    inputs, summary, log, _ = outputs
+    n = len(summary["status"])
     head = {
-        "robot": where.robot[mask], "sample": where.sample[mask], "draw": where.draw[mask],
-        "grid_point": where.grid_point[mask], "replicate": where.replicate[mask], "arm": where.arm[mask],
-        "supervisor": np.full(n, setting.supervisor, dtype=object),
+        "robot": where.robot[at], "sample": where.sample[at], "draw": where.draw[at],
+        "grid_point": where.grid_point[at], "replicate": where.replicate[at], "arm": where.arm[at],
+        "supervisor": _repeat(setting.supervisor, n),
         "decouple": np.full(n, setting.decouple),
-        "controller": np.full(n, setting.controller, dtype=object),
+        "controller": _repeat(setting.controller, n),
     }  # fmt: skip
-    polar = {k: cols[k][mask] for k in POSITION if k in cols}
+    polar = {k: cols[k][at] for k in POSITION if k in cols}
+    row = {k: _spread(v, n) for k, v in inputs.items() if k != "c_m"}  # c_m as used is an output
+    row.update({k: summary[k] for k in SUMMARY_OUTPUTS if k != "status"})
+    row["status"] = pa.array(summary["status"], type=STRING)
     bounds = bound_columns(
-        summary, head["decouple"], spec.factor, spec.theta_tol,
+        row, head["decouple"], spec.factor, spec.theta_tol,
         polar=setting.controller == "polar", world=spec.world is not None,
     )  # fmt: skip
-    frame = pd.concat(
-        [pd.DataFrame(head), pd.DataFrame(polar, index=summary.index), summary, pd.DataFrame(bounds)],
-        axis=1,
-    )
-    frame["supervisor"] = frame["supervisor"].astype("str")
-    frame["controller"] = frame["controller"].astype("str")
-    switches = result.switches.copy()
-    switches["robot"] = where.robot[mask][switches["robot"].to_numpy()]
-    return frame, switches
+    columns = {**head, **polar, **row, **bounds}
+    assert len(columns) == len(head) + len(polar) + len(row) + len(bounds), "a column name twice"
+    switches = {k: log[k] for k in SWITCH_COLUMNS}
+    switches["robot"] = where.robot[at][switches["robot"]]
+    return pa.table(columns), pa.table(switches)
+
+
+# The Arrow type of a string column of a part: what pandas' str columns became through
+# pa.Table.from_pandas, so parts written before and after the Arrow path have one schema.
+STRING = pa.large_string()
+
+
+def _repeat(text: str, n: int) -> pa.Array:
+    """A string column of n copies of `text` (a take of one value: no Python string per row)."""
+    return pa.array([text], type=STRING).take(np.zeros(n, dtype=np.int64))
+
+
+def _spread(value: np.ndarray, n: int) -> np.ndarray:
+    """An input column over the n robots: a compact one-value column spread, as simulate's frame does."""
+    return value if value.shape == (n,) else np.full(n, value[0])
 
 
 def _named(
-    spec: Spec, exc: InvalidInputError, where: sampling.Ids, mask, supervisor: str
+    spec: Spec, exc: InvalidInputError, where: sampling.Ids, rows, supervisor: str
 ) -> InvalidInputError:
     message = compact_numbers(str(exc))
     if exc.row is None:  # a setting, not one robot's value
@@ -154,11 +178,11 @@ def _named(
             return InvalidInputError(message, column=exc.column, value=exc.value, reason=exc.reason)
         return InvalidInputError(f"spec: {message}", column=exc.column, value=exc.value, reason=exc.reason)
     column, index = exc.column, exc.row
-    robot = int(where.robot[mask][index])
+    robot = int(where.robot[rows][index])
     # the core's index is the row of this arm's batch: name the robot by its id, as `at` does
     message = f"{column}[{robot}] = {value_text(exc.value)}: {exc.reason}"
     what = {"column": column, "row": robot, "value": exc.value, "reason": exc.reason}
-    sample, replicate = int(where.sample[mask][index]), int(where.replicate[mask][index])
+    sample, replicate = int(where.sample[rows][index]), int(where.replicate[rows][index])
     at = f"robot {robot} (sample {sample}, replicate {replicate})"
     if column == "c_m" and column not in spec.params and spec.world is not None:
         return InvalidInputError(
@@ -185,8 +209,9 @@ def _named(
 
 def simulate_chunk(
     spec: Spec, start: int, stop: int, design: sampling.Design | None = None, *, threads: int | None = None
-) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The robots and switches tables of robots start..stop-1 (each arm one call to simulate)."""
+) -> tuple[pa.Table, pa.Table]:
+    """The robots and switches tables of robots start..stop-1 (each arm one call of the core), as
+    Arrow tables: `.to_pandas()` gives the frames `load` reads back."""
     return engine.simulate_chunk(ROBOTS, spec, start, stop, design, threads=threads)
 
 
