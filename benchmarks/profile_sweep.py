@@ -95,10 +95,10 @@ def split(profile: Path) -> dict[str, float]:
     total = max(v[3] for v in stats.values())
     out = {
         "core (chunks)": core_chunks,
-        "result frame of simulate() (chunks)": chunk_simulate - core_chunks,
+        "around the core's call: inputs, checks (chunks)": chunk_simulate - core_chunks,
         "sampling (chunks)": sampling_chunks,
         "bound columns": bounds,
-        "chunk frame: concat, astype, sort (rest of simulate_chunk)": simulate_chunk
+        "rows: Arrow tables, arms interleaved (rest of simulate_chunk)": simulate_chunk
         - chunk_simulate
         - sampling_chunks
         - bounds,
