@@ -51,15 +51,11 @@ impl Graph {
                 before + after
             }
             Self::Complete => {
-                // the neighbours before k, then after it: the same sum in the same order as one
-                // loop skipping k, without a branch per neighbour
-                let qk = q[k];
                 let mut total = zero;
-                for &qj in &q[..k] {
-                    total += qk - qj;
-                }
-                for &qj in &q[k + 1..] {
-                    total += qk - qj;
+                for (j, &qj) in q.iter().enumerate() {
+                    if j != k {
+                        total += q[k] - qj;
+                    }
                 }
                 total
             }
