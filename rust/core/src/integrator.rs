@@ -71,11 +71,24 @@ pub fn rk4_step_from<T: Real>(
     k1: State<T>,
     dt: f64,
 ) -> (State<T>, T) {
-    let half = T::splat(0.5 * dt);
+    rk4_step_by(f, s, heading, k1, T::splat(dt))
+}
+
+/// [`rk4_step_from`] with a step of its own in each lane (the pieces of a step split at an
+/// event). Bit for bit the same as it where h is dt: h/2 and h/6 round as 0.5 dt and dt/6 do.
+#[inline(always)]
+pub fn rk4_step_by<T: Real>(
+    f: &impl HeadingField<T>,
+    s: &State<T>,
+    heading: (T, T),
+    k1: State<T>,
+    h: T,
+) -> (State<T>, T) {
+    let half = h * 0.5;
     let (k2, r2) = stage(f, s, heading, &k1, half);
     let (k3, r3) = stage(f, s, heading, &k2, half);
-    let (k4, r4) = stage(f, s, heading, &k3, T::splat(dt));
-    let sixth = T::splat(dt / 6.0);
+    let (k4, r4) = stage(f, s, heading, &k3, h);
+    let sixth = h / T::splat(6.0);
     let step = s + (k1 + (k2 + k3) * T::splat(2.0) + k4) * sixth;
     (step, (f.rate(s) + (r2 + r3) * T::splat(2.0) + r4) * sixth)
 }

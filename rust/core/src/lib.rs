@@ -9,6 +9,7 @@ pub mod bounds;
 pub mod control;
 pub mod drive;
 pub mod error;
+pub mod events;
 pub mod integrator;
 pub mod model;
 pub mod params;
