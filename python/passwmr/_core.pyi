@@ -33,6 +33,7 @@ def simulate(
     threads: int | None,
     controller: str = "switching",
     world: dict[str, object] | None = None,
+    switching: str = "event",
 ) -> tuple[_Table, _Table, _Table | None]: ...
 def validate(
     columns: _Columns,
@@ -44,6 +45,7 @@ def validate(
     threads: int | None,
     controller: str = "switching",
     world: dict[str, object] | None = None,
+    switching: str = "event",
 ) -> None: ...
 def cm_bound(
     k_v: npt.NDArray[np.float64],

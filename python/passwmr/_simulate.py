@@ -43,6 +43,7 @@ def simulate(
     threads: int | None = None,
     controller: str = "switching",
     world: SphereWorld | None = None,
+    switching: str = "event",
 ) -> Result:
     """Integrate every robot of `robots` under the control law (6) and the chosen supervisor.
 
@@ -54,6 +55,9 @@ def simulate(
     posture law with an inner velocity loop) instead of the switching law.
     `world=SphereWorld(...)` adds circular obstacles: the navigation potential is then Rimon and
     Koditschek's, and a robot that leaves the free space ends with status "collided".
+    `switching="event"` switches at the instant inside the step where the supervisor's conditions
+    come to hold and takes t_enter at the crossing of the level set; `"grid"` does both at the
+    step's end (a sampled-data supervisor running every dt).
     docs/semantics.md defines every output column and the robustness options (estimates, torque
     limit, sensor noise, sampled-data control); the run takes n_steps = round(t_end/dt) steps, so
     it ends at n_steps*dt, and its limits are in "Limits of a run" there.
@@ -69,7 +73,7 @@ def simulate(
         summary, switches, trajectory = _core.simulate(
             columns, args["dt"], args["t_end"], str(supervisor), args["decouple"],
             args["log_switches"], args["record_every"], args["threads"], str(controller),
-            None if world is None else world.as_dict(),
+            None if world is None else world.as_dict(), str(switching),
         )  # fmt: skip
     result = build(columns, summary, switches, trajectory, handed_over=True)
     if hasattr(robots, "index") and hasattr(robots, "columns"):  # a DataFrame: keep its index

@@ -287,9 +287,10 @@ def distance_to_m(x, y, theta_s, p):
     return np.abs(g(x, y)) / np.sqrt(dgx**2 + dgy**2)
 
 
-def supervise(k, sigma, k_last, x, y, phi, kappa_v, p, rule):
-    """The switching logic of Theorem 1 ("theorem") or dwell time alone ("dwell") at step k, on what
-    the supervisor sees (x, y, phi, kappa_v as measured; kappa_v and p["kappa_max"] with m_hat).
+def supervise(dwelt, sigma, x, y, phi, kappa_v, p, rule):
+    """The switching logic of Theorem 1 ("theorem") or dwell time alone ("dwell"), on what the
+    supervisor sees (x, y, phi, kappa_v as measured; kappa_v and p["kappa_max"] with m_hat), with
+    `dwelt` whether the dwell has passed.
 
     Returns (switch, premise, dist_old) as arrays over robots; premise = conditions 1) and 2).
     """
@@ -297,24 +298,49 @@ def supervise(k, sigma, k_last, x, y, phi, kappa_v, p, rule):
     c1 = kappa_v <= p["kappa_max"]  # 1) kappa_v <= 2 b^2 c_m^2 delta_o^2 / m (NaN: false)
     c2 = dist_old <= p["delta_m"]  # 2) inside the strip of M_sigma(t^-)
     c3 = (phi > p["delta_o"] ** 2) | (sigma != 1)  # 3) a) outside L, or b) inside and sigma != 1
-    dwell = k - k_last >= p["n_d"]
-    switch = (c1 & c2 & c3 & dwell) if rule == "theorem" else (c3 & dwell)
+    switch = (c1 & c2 & c3 & dwelt) if rule == "theorem" else (c3 & dwelt)
     return switch, c1 & c2, dist_old
+
+
+# ---------------------------------------------------------------------------------------------
+# Event location (docs/semantics.md, "Switching instants"): the step's dense output and a root finder.
+
+
+def hermite(s0, f0, s1, f1, h, tau):
+    """The cubic Hermite interpolant of a step of length h (end states s0, s1, derivatives f0, f1) at
+    tau in [0, h], componentwise, in powers of u = tau/h."""
+    u = tau / h
+    out = []
+    for a, fa, b, fb in zip(s0, f0, s1, f1, strict=True):
+        d = b - a
+        out.append(a + u * (h * fa + u * ((3 * d - h * (2 * fa + fb)) + u * (h * (fa + fb) - 2 * d))))
+    return tuple(out)
+
+
+def first_true(g, h):
+    """Per robot, the instant in [0, h] where g (an array function of tau) goes from > 0 to <= 0, by
+    bisection to the last bit: the end of the final bracket where g <= 0 (0 where g(0) <= 0)."""
+    lo, hi = np.zeros_like(h), np.array(h, dtype=float)
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        holds = ~(g(mid) > 0)
+        hi, lo = np.where(holds, mid, hi), np.where(holds, lo, mid)
+    return np.where(~(g(np.zeros_like(h)) > 0), 0.0, hi)
 
 
 def simulate(robots, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
              log_switches=64, record_every=None, threads=None, controller="switching",
-             world=None):  # fmt: skip
+             world=None, switching="event"):  # fmt: skip
     """Reference twin of `passwmr.simulate` (threads is accepted and ignored)."""
     columns = to_columns(robots)
     from . import _core
 
     world = None if world is None else world.as_dict()
     _core.validate(columns, dt, t_end, supervisor, log_switches, record_every, threads,
-                   controller=controller, world=world)  # fmt: skip
+                   controller=controller, world=world, switching=switching)  # fmt: skip
     return _run(columns, dt=dt, t_end=t_end, supervisor=supervisor, decouple=decouple,
                 log_switches=log_switches, record_every=record_every, controller=controller,
-                world=world)  # fmt: skip
+                world=world, switching=switching)  # fmt: skip
 
 
 def _concat(chunks, dtypes, order_by="robot"):
@@ -337,193 +363,369 @@ def _kappa_max(p, c_m, m):
     return 2 * p["b"] ** 2 * c_m**2 * p["delta_o"] ** 2 / m
 
 
-def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
-         log_switches=64, record_every=None, controller="switching", world=None):  # fmt: skip
+def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True, log_switches=64,
+         record_every=None, controller="switching", world=None, switching="event"):  # fmt: skip
     """The batch run on validated columns (from `to_columns`); no validation here."""
-    p = dict(columns)
-    n = p["x0"].shape[0]
-    p["world"] = world
-    if world is not None:  # phi_v = k_v/2 |q - q_d|^2 + o(|q - q_d|^2) at the goal
-        p["scale"] = p["k_v"] / 2 * beta(p["x_d"], p["y_d"], world)[0] ** (1 / world["kappa"])
+    run = _Batch(columns, dt, supervisor, decouple, log_switches, controller, world, switching)
     n_steps = math.floor(t_end / dt + 0.5)
-    p["n_d"] = np.floor(p["tau_d"] / dt + 0.5).astype(np.int64)
-    # The bound (15) holds for the quadratic potential only.
-    bound = np.nan
-    if world is None:
-        bound = cm_bound(p["k_v"], p["theta1"], p["theta2"], p["delta_o"], p["delta_m"])
-    c_m = np.where(np.isnan(p["c_m"]), bound, p["c_m"])
-    c_m = np.where(c_m > 0, c_m, np.nan)  # bound not > 0 (or NaN): "dwell" runs with c_m = NaN
-    m_hat = estimate(p, "m")
-    kappa_max_true = _kappa_max(p, c_m, p["m"])  # condition 1) as Theorem 1 states it (premise)
-    p["kappa_max"] = _kappa_max(p, c_m, m_hat)  # condition 1) as the supervisor runs it
-    delta_o2 = p["delta_o"] ** 2
-    robot = np.arange(n, dtype=np.int64)
-    polar = controller == "polar"
-
-    # The options, robot by robot.
-    n_c = np.floor(p["t_c"] / dt + 0.5).astype(np.int64)  # control period in steps; 0: continuous
-    sampled = n_c > 0
-    noisy = np.logical_or.reduce([p[name] > 0 for name in NOISE])
-    key = splitmix64(p["noise_seed"].astype(np.uint64))  # key = h(noise_seed)
-    any_noisy, any_sampled = bool(noisy.any()), bool(sampled.any())
-    any_limited = bool(np.isfinite(p["tau_max"]).any())
-
-    def measurement_index(k):
-        """j of the measurement at step k: k itself (t_c = 0), or k / n_c (at the samples)."""
-        return np.where(sampled, k // np.maximum(n_c, 1), k)
-
-    def measured(z, error):
-        """y = z + n, what the controller and the supervisor see."""
-        return tuple(a + e for a, e in zip(z, error, strict=True)) if any_noisy else z
-
-    def controller_output(y, theta_sigma):
-        """The controller on the measured state y, through the wheels' torque limit."""
-        u = polar_law(y, p) if polar else control_law(y, theta_sigma, p, decouple)
-        return saturate(u, p) if any_limited else u
-
-    def applied_input(z, theta_sigma, error, held):
-        """The input the plant receives at (RK4 stage) state z: held by the sampler, or u(z + n_k)."""
-        u = controller_output(measured(z, error), theta_sigma)
-        if not any_sampled:
-            return u
-        return tuple(np.where(sampled, h, a) for h, a in zip(held, u, strict=True))
-
-    state = tuple(np.array(p[c]) for c in ("x0", "y0", "theta0", "v0", "w0"))
-    sigma = p["sigma0"].astype(np.int64)
-    k_last = np.zeros(n, np.int64)
-    n_switch = np.zeros(n, np.int64)
-    n_inside = np.zeros(n, np.int64)
-    n_outside = np.zeros(n, np.int64)
-    last_phi_out = np.full(n, np.inf)
-    phi_decreasing = np.ones(n, bool)
-    premise_all = np.ones(n, bool)
-    ratio_min = np.full(n, np.inf)
-    effort = np.zeros(n)
-    diverged = np.zeros(n, bool)  # stopped: non-finite, or left the free space
-    collided = np.zeros(n, bool)
-    enter_k = np.where(phi_v(state[0], state[1], p) <= delta_o2, 0, -1)  # start of the last run in L
-    # The energy balance, on the robots whose input is the law (6) itself.
-    checked = ~np.bool_(polar) & ~sampled & ~noisy & ~np.isfinite(p["tau_max"])
-    dissipated = np.zeros(n)
-    e0 = energy(state, theta_of(sigma, p["theta1"], p["theta2"]), p)
-    balance = e0.copy()
-    per_energy = _per_energy(e0)
-    drift_max = np.zeros(n)
-    inaccurate_k = np.full(n, -1)
-    switch_chunks, traj_chunks = [], []
-
-    zero = tuple(np.zeros(n) for _ in STATE)
-    error = measurement_error(key, measurement_index(0), p) if any_noisy else zero  # n_0
-    held = (controller_output(measured(state, error), theta_of(sigma, p["theta1"], p["theta2"]))
-            if any_sampled else None)  # fmt: skip
-
-    def record(k, mask):
-        x, y, theta, v, w = (s[mask] for s in state)
-        traj_chunks.append({"robot": robot[mask], "k": np.full(x.shape, k), "t": np.full(x.shape, k * dt),
-                            "x": x, "y": y, "theta": theta, "v": v, "w": w, "sigma": sigma[mask],
-                            "phi": phi_v(state[0], state[1], p)[mask],
-                            "kappa_v": (p["m"] * state[3] ** 2 / 2)[mask]})  # fmt: skip
-
     if record_every is not None:
-        record(0, np.ones(n, bool))
+        run.record(0, np.ones(run.n, bool))
     with np.errstate(all="ignore"):  # non-finite states are expected of diverging robots
         for k in range(1, n_steps + 1):
-            theta_sigma = theta_of(sigma, p["theta1"], p["theta2"])
-
-            def field(z, theta_sigma=theta_sigma, error=error, held=held):
-                return plant(z, applied_input(z, theta_sigma, error, held), p)
-
-            u1 = applied_input(state, theta_sigma, error, held)  # the input at the first RK4 stage
-            new, lost = rk4_step(state, field, dt, k1=plant(state, u1, p), rate=lambda z: dissipation(z, p))
-            running = ~diverged
-            dissipated = np.where(running, dissipated + lost, dissipated)
-            effort = np.where(running, effort + (u1[0] * u1[0] + u1[1] * u1[1]) * dt, effort)
-            state = (
-                new
-                if running.all()
-                else tuple(np.where(running, a, b) for a, b in zip(new, state, strict=True))
-            )
-            finite = np.logical_and.reduce([np.isfinite(s) for s in state])
-            if world is not None:
-                hit = running & finite & ~(beta(state[0], state[1], world)[0] > 0)
-                collided |= hit
-                finite &= ~hit
-            diverged |= running & ~finite
-            live = running & finite
-            x, y, theta, v, w = state
-            phi = phi_v(x, y, p)
-            kappa_v = p["m"] * v**2 / 2
-            inside = phi <= delta_o2
-            enter_k = np.where(live & inside & (enter_k < 0), k, enter_k)
-            enter_k = np.where(live & ~inside, -1, enter_k)
-            drift = np.abs(energy(state, theta_sigma, p) + dissipated - balance) * per_energy
-            drift_max = np.where(live, np.fmax(drift_max, drift), drift_max)
-            inaccurate_k = np.where(live & checked & (inaccurate_k < 0) & (drift > ENERGY_TOLERANCE), k,
-                                    inaccurate_k)  # fmt: skip
-
-            # The measurement instants: every step, or every n_c steps where the control is sampled.
-            instant = ~sampled | (k % np.maximum(n_c, 1) == 0)
-            if any_noisy:
-                fresh = measurement_error(key, measurement_index(k), p)
-                error = tuple(np.where(instant, a, b) for a, b in zip(fresh, error, strict=True))
-            seen = measured(state, error)  # y_k
-            seen_phi = phi_v(seen[0], seen[1], p)
-            seen_kappa_v = m_hat * seen[3] ** 2 / 2
-            switch, _, _ = supervise(k, sigma, k_last, seen[0], seen[1], seen_phi, seen_kappa_v, p,
-                                     supervisor)  # fmt: skip
-            switch &= live & instant & (not polar)
-            # Conditions 1) and 2) as they truly held, with the true m on both sides of 1).
-            dist_old = distance_to_m(x, y, theta_sigma, p)
-            premise = (kappa_v <= kappa_max_true) & (dist_old <= p["delta_m"])
-            if switch.any():
-                j = np.flatnonzero(switch)
-                new_sigma = 3 - sigma[j]
-                theta_other = theta_of(3 - sigma, p["theta1"], p["theta2"])
-                dist_new = distance_to_m(x, y, theta_other, p)[j]
-                ratio = dist_new / np.sqrt(phi[j])
-                out = phi[j] > delta_o2[j]
-                phi_decreasing[j] &= ~out | (phi[j] < last_phi_out[j])
-                last_phi_out[j] = np.where(out, phi[j], last_phi_out[j])
-                ratio_min[j] = np.where(out, np.minimum(ratio_min[j], ratio), ratio_min[j])
-                n_outside[j] += out
-                n_inside[j] += ~out
-                premise_all[j] &= premise[j]
-                n_switch[j] += 1
-                k_last[j] = k
-                sigma[j] = new_sigma  # in effect from step k + 1
-                e_new = energy(state, theta_of(sigma, p["theta1"], p["theta2"]), p)[j]  # a new segment
-                balance[j] = e_new + dissipated[j]
-                per_energy[j] = _per_energy(e_new)
-                keep = n_switch[j] <= log_switches
-                jk = j[keep]
-                switch_chunks.append({"robot": jk, "i": n_switch[jk], "k": np.full(jk.shape, k),
-                                      "t": np.full(jk.shape, k * dt), "sigma": new_sigma[keep],
-                                      "x": x[jk], "y": y[jk], "phi": phi[jk], "kappa_v": kappa_v[jk],
-                                      "dist": dist_old[jk], "ratio": ratio[keep],
-                                      "premise": premise[jk]})  # fmt: skip
-            if any_sampled:  # zero-order hold: a new input at the samples, after the supervisor
-                sample = sampled & instant & live
-                u = controller_output(seen, theta_of(sigma, p["theta1"], p["theta2"]))
-                held = tuple(np.where(sample, a, h) for a, h in zip(u, held, strict=True))
+            run.step(k)
+            run.supervise(k)
+            run.track(k)
+            run.switch_at_end(k)
+            run.hold(k)
             if record_every is not None and k % record_every == 0:
-                record(k, live)
-
-        x, y, theta, v, w = state
-        outputs = {
-            "x": x, "y": y, "theta": theta, "v": v, "w": w, "sigma": sigma,
-            "phi": phi_v(x, y, p), "kappa_v": p["m"] * v**2 / 2,
-            "n_switch": n_switch, "n_switch_inside": n_inside,
-            "t_last_switch": np.where(n_switch > 0, k_last * dt, np.nan),
-            "t_enter": np.where(~diverged & (enter_k >= 0), enter_k * dt, np.nan),
-            "c_m": c_m, "kappa_max": p["kappa_max"],
-            "phi_decreasing": phi_decreasing, "premise_all": premise_all,
-            "ratio_min": np.where(n_outside > 0, ratio_min, np.nan),
-            "effort": effort,
-            "energy_drift": np.where(checked, drift_max, np.nan),
-            "t_inaccurate": np.where(inaccurate_k >= 0, inaccurate_k * dt, np.nan),
-            "status": np.where(collided, "collided", np.where(diverged, "diverged",
-                               np.where(inaccurate_k >= 0, "inaccurate", "ok"))).astype(object),
-        }  # fmt: skip
-    switches = _concat(switch_chunks, _SWITCH_DTYPES)
-    trajectory = None if record_every is None else _concat(traj_chunks, _TRAJ_DTYPES)
+                run.record(k, run.live)
+        outputs = run.outputs()
+    switches = _concat(run.switch_chunks, _SWITCH_DTYPES)
+    trajectory = None if record_every is None else _concat(run.traj_chunks, _TRAJ_DTYPES)
     return _result.build(columns, outputs, switches, trajectory)
+
+
+class _Batch:
+    """The state of one batch run and its phases, called in this order at every step k: `step` (RK4 on
+    every robot), `supervise` (the supervisor on the state at t_k; where switches are located, the
+    instant inside the step, the switch there and the rest of the step), `track` (divergence, the
+    level set, the energy balance at t_k), `switch_at_end` (switches on the grid), `hold` (the
+    sampler); `outputs` assembles the summary."""
+
+    def __init__(self, columns, dt, supervisor, decouple, log_switches, controller, world, switching):
+        p = dict(columns)
+        self.n = n = p["x0"].shape[0]
+        p["world"] = world
+        if world is not None:  # phi_v = k_v/2 |q - q_d|^2 + o(|q - q_d|^2) at the goal
+            p["scale"] = p["k_v"] / 2 * beta(p["x_d"], p["y_d"], world)[0] ** (1 / world["kappa"])
+        p["n_d"] = np.floor(p["tau_d"] / dt + 0.5).astype(np.int64)
+        # The bound (15) holds for the quadratic potential only.
+        bound = np.nan
+        if world is None:
+            bound = cm_bound(p["k_v"], p["theta1"], p["theta2"], p["delta_o"], p["delta_m"])
+        c_m = np.where(np.isnan(p["c_m"]), bound, p["c_m"])
+        self.c_m = np.where(c_m > 0, c_m, np.nan)  # bound not > 0 (or NaN): "dwell" runs with NaN
+        self.m_hat = estimate(p, "m")
+        self.kappa_max_true = _kappa_max(p, self.c_m, p["m"])  # 1) as Theorem 1 states it (premise)
+        p["kappa_max"] = _kappa_max(p, self.c_m, self.m_hat)  # condition 1) as the supervisor runs it
+        self.p, self.dt, self.rule, self.decouple = p, dt, supervisor, decouple
+        self.log_switches, self.world = log_switches, world
+        self.level = p["delta_o"] ** 2
+        self.robot = np.arange(n, dtype=np.int64)
+        self.polar = controller == "polar"
+
+        # The options, robot by robot.
+        self.n_c = np.floor(p["t_c"] / dt + 0.5).astype(np.int64)  # control period in steps; 0: continuous
+        self.sampled = self.n_c > 0
+        self.noisy = np.logical_or.reduce([p[name] > 0 for name in NOISE])
+        self.key = splitmix64(p["noise_seed"].astype(np.uint64))  # key = h(noise_seed)
+        self.any_noisy, self.any_sampled = bool(self.noisy.any()), bool(self.sampled.any())
+        self.any_limited = bool(np.isfinite(p["tau_max"]).any())
+        # Robots whose supervisor sees the continuous state have their events located in the step;
+        # the others' supervisor runs on samples, on the grid.
+        self.located = (switching == "event") & ~self.noisy & ~self.sampled
+
+        self.state = tuple(np.array(p[c]) for c in ("x0", "y0", "theta0", "v0", "w0"))
+        self.sigma = p["sigma0"].astype(np.int64)
+        self.k_last = np.zeros(n, np.int64)  # grid: the step of the last switch
+        self.due = p["tau_d"].astype(float)  # located: the instant the dwell ends
+        self.n_switch = np.zeros(n, np.int64)
+        self.n_inside = np.zeros(n, np.int64)
+        self.n_outside = np.zeros(n, np.int64)
+        self.t_last = np.full(n, np.nan)
+        self.last_phi_out = np.full(n, np.inf)
+        self.phi_decreasing = np.ones(n, bool)
+        self.premise_all = np.ones(n, bool)
+        self.ratio_min = np.full(n, np.inf)
+        self.effort = np.zeros(n)
+        self.diverged = np.zeros(n, bool)  # stopped: non-finite, or left the free space
+        self.collided = np.zeros(n, bool)
+        self.live = np.ones(n, bool)
+        self.inside = phi_v(self.state[0], self.state[1], p) <= self.level
+        self.t_enter = np.where(self.inside, 0.0, np.nan)  # start of the last stay in L
+        # The energy balance, on the robots whose input is the law (6) itself.
+        self.checked = ~np.bool_(self.polar) & ~self.sampled & ~self.noisy & ~np.isfinite(p["tau_max"])
+        self.dissipated = np.zeros(n)
+        e0 = energy(self.state, self.theta_sigma(), p)
+        self.balance = e0.copy()
+        self.per_energy = _per_energy(e0)
+        self.drift_max = np.zeros(n)
+        self.inaccurate_k = np.full(n, -1)
+        self.switch_chunks, self.traj_chunks = [], []
+
+        zero = tuple(np.zeros(n) for _ in STATE)
+        self.error = self.measurement(0) if self.any_noisy else zero  # n_0
+        self.held = None
+        if self.any_sampled:
+            self.held = self.controller_output(self.measured(self.state), self.theta_sigma())
+
+    # -- the closed loop, on every robot or on the robots j ---------------------------------------
+
+    def theta_sigma(self, sigma=None, j=slice(None)):
+        sigma = self.sigma[j] if sigma is None else sigma
+        return theta_of(sigma, self.p["theta1"][j], self.p["theta2"][j])
+
+    def part(self, j):
+        """The columns of the robots j (the world and other settings as they are)."""
+        if isinstance(j, slice):
+            return self.p
+        return {name: (v[j] if isinstance(v, np.ndarray) and v.shape == (self.n,) else v)
+                for name, v in self.p.items()}  # fmt: skip
+
+    def measurement(self, k):
+        """n_j, the measurement error of step k: j = k (t_c = 0), or k / n_c (at the samples)."""
+        return measurement_error(self.key, np.where(self.sampled, k // np.maximum(self.n_c, 1), k), self.p)
+
+    def measured(self, z, j=slice(None)):
+        """y = z + n, what the controller and the supervisor see."""
+        if not self.any_noisy:
+            return z
+        return tuple(a + e[j] for a, e in zip(z, self.error, strict=True))
+
+    def controller_output(self, y, theta_sigma, j=slice(None)):
+        """The controller on the measured state y, through the wheels' torque limit."""
+        p = self.part(j)
+        u = polar_law(y, p) if self.polar else control_law(y, theta_sigma, p, self.decouple)
+        return saturate(u, p) if self.any_limited else u
+
+    def applied_input(self, z, theta_sigma, j=slice(None)):
+        """The input the plant receives at (RK4 stage) state z: held by the sampler, or u(z + n_k)."""
+        u = self.controller_output(self.measured(z, j), theta_sigma, j)
+        if not self.any_sampled:
+            return u
+        return tuple(np.where(self.sampled[j], h[j], a) for h, a in zip(self.held, u, strict=True))
+
+    def field(self, theta_sigma, j=slice(None)):
+        p = self.part(j)
+        return lambda z: plant(z, self.applied_input(z, theta_sigma, j), p)
+
+    def rk4(self, z, theta_sigma, h, j=slice(None)):
+        """One RK4 step of the robots j from z over h (an array, or dt): (state, dissipated, u1)."""
+        p = self.part(j)
+        u1 = self.applied_input(z, theta_sigma, j)  # the input at the first RK4 stage
+        new, lost = rk4_step(z, self.field(theta_sigma, j), h, k1=plant(z, u1, p),
+                             rate=lambda s: dissipation(s, p))  # fmt: skip
+        return new, lost, u1
+
+    # -- the phases of a step ----------------------------------------------------------------------
+
+    def step(self, k):
+        """RK4 over (t_{k-1}, t_k] on every robot still running; robots that stopped stay frozen."""
+        self.prev = self.state
+        self.prev_dissipated, self.prev_effort = self.dissipated, self.effort
+        new, lost, u1 = self.rk4(self.state, self.theta_sigma(), self.dt)
+        running = ~self.diverged
+        self.dissipated = np.where(running, self.dissipated + lost, self.dissipated)
+        self.effort = np.where(running, self.effort + (u1[0] * u1[0] + u1[1] * u1[1]) * self.dt, self.effort)
+        self.state = (new if running.all()
+                      else tuple(np.where(running, a, b) for a, b in zip(new, self.state, strict=True)))  # fmt: skip
+        self.stop(running)
+        self.split = np.zeros(self.n, bool)  # robots whose step was split at a switch
+        self.was_inside = self.inside.copy()
+
+    def stop(self, running):
+        """Robots whose state stopped being finite, or left the free space, stop here."""
+        finite = np.logical_and.reduce([np.isfinite(s) for s in self.state])
+        if self.world is not None:
+            hit = running & finite & ~(beta(self.state[0], self.state[1], self.world)[0] > 0)
+            self.collided |= hit
+            finite &= ~hit
+        self.diverged |= running & ~finite
+        self.live = running & finite
+
+    def supervise(self, k):
+        """The supervisor on what it sees at t_k; located switches are carried out at their instant."""
+        p, dt = self.p, self.dt
+        # The measurement instants: every step, or every n_c steps where the control is sampled.
+        self.instant = ~self.sampled | (k % np.maximum(self.n_c, 1) == 0)
+        if self.any_noisy:
+            fresh = self.measurement(k)
+            self.error = tuple(np.where(self.instant, a, b) for a, b in zip(fresh, self.error, strict=True))
+        seen = self.measured(self.state)  # y_k
+        self.seen = seen
+        dwelt = np.where(self.located, k * dt >= self.due, k - self.k_last >= p["n_d"])
+        switch, _, _ = supervise(dwelt, self.sigma, seen[0], seen[1], phi_v(seen[0], seen[1], p),
+                                 self.m_hat * seen[3] ** 2 / 2, p, self.rule)  # fmt: skip
+        self.switching = switch & self.live & self.instant & (not self.polar)
+        j = np.flatnonzero(self.switching & self.located)
+        if j.size == 0:
+            return
+        t0 = (k - 1) * dt
+        tau, premise = self.onset(j, t0)
+        split = tau < dt  # at tau = dt the switch is the grid's, at the step's end
+        j, tau, premise = j[split], tau[split], premise[split]
+        if j.size == 0:
+            return
+        self.switching[j] = False
+        self.split[j] = True
+        old = self.theta_sigma(j=j)
+        start = tuple(s[j] for s in self.prev)
+        # the first part with the old signal (none where the switch is at the step's start)
+        first, lost1, u1 = self.rk4(start, old, tau, j)
+        first = tuple(np.where(tau > 0, a, b) for a, b in zip(first, start, strict=True))
+        lost1, u1 = np.where(tau > 0, lost1, 0.0), tuple(np.where(tau > 0, u, 0.0) for u in u1)
+        dissipated = self.prev_dissipated[j] + lost1
+        effort = self.prev_effort[j] + (u1[0] * u1[0] + u1[1] * u1[1]) * tau
+        k1_old = plant(first, self.applied_input(first, old, j), self.part(j))
+        self.enter_within(j, t0, start, self.field(old, j)(start), first, k1_old, tau)
+        self.record_switch(j, k, t0 + tau, first, dissipated, premise)
+        # the rest of the step with the new signal
+        rest = np.where(tau > 0, dt - tau, dt)
+        new, lost2, u2 = self.rk4(first, self.theta_sigma(j=j), rest, j)
+        self.dissipated[j] = dissipated + lost2
+        self.effort[j] = effort + (u2[0] * u2[0] + u2[1] * u2[1]) * rest
+        for s, a in zip(self.state, new, strict=True):
+            s[j] = a
+        self.split_at = (j, t0 + tau, first, rest)
+        self.stop(~self.diverged)
+
+    def onset(self, j, t0):
+        """The instant (from t0) inside the step at which the conditions of robots j came to hold: the
+        latest of their crossings on the step's dense output (docs/semantics.md)."""
+        p = self.part(j)
+        h = np.full(j.shape, self.dt)
+        start, end = tuple(s[j] for s in self.prev), tuple(s[j] for s in self.state)
+        theta_sigma = self.theta_sigma(j=j)
+        field = self.field(theta_sigma, j)
+        f0, f1 = field(start), field(end)
+
+        def at(tau):
+            return hermite(start, f0, end, f1, h, tau)
+
+        def c3(tau):  # phi > delta_o^2 (sigma == 1 only)
+            x, y, *_ = at(tau)
+            return np.where(self.sigma[j] == 1, p["delta_o"] ** 2 - phi_v(x, y, p), -1.0)
+
+        conditions = [c3, lambda tau: (self.due[j] - t0) - tau]  # 3) and the dwell
+        if self.rule == "theorem":
+            conditions += [lambda tau: self.m_hat[j] * at(tau)[3] ** 2 / 2 - p["kappa_max"],  # 1)
+                           lambda tau: distance_to_m(*at(tau)[:2], theta_sigma, p) - p["delta_m"]]  # 2)
+        tau = np.max([first_true(g, h) for g in conditions], axis=0)
+        # conditions 1) and 2) as they truly held at the instant, on the dense output the supervisor saw
+        x, y, _theta, v, _w = at(tau)
+        premise = (p["m"] * v**2 / 2 <= self.kappa_max_true[j]) & (distance_to_m(x, y, theta_sigma, p) <= p["delta_m"])
+        return tau, premise
+
+    def enter_within(self, j, t0, s0, f0, s1, f1, h):
+        """The level set's crossings of robots j over a piece [t0, t0 + h] of the step: entering at the
+        located crossing of phi_v = delta_o^2, leaving (t_enter = NaN)."""
+        p = self.part(j)
+        now = phi_v(s1[0], s1[1], p) <= self.level[j]
+        was = self.inside[j]
+        entering = now & ~was
+        if entering.any():
+            def g(tau):
+                x, y, *_ = hermite(s0, f0, s1, f1, h, tau)
+                return phi_v(x, y, p) - self.level[j]
+            tau = first_true(g, np.broadcast_to(h, j.shape).astype(float))
+            self.t_enter[j] = np.where(entering, t0 + tau, self.t_enter[j])
+        self.t_enter[j] = np.where(~now, np.nan, self.t_enter[j])
+        self.inside[j] = now
+
+    def record_switch(self, j, k, t, state, dissipated, premise=None):
+        """A switch of the robots j at the instants t, in the state `state` (of those robots); `premise`
+        where the supervisor judged conditions 1) and 2) on the dense output."""
+        p = self.part(j)
+        x, y, _theta, v, _w = state
+        phi = phi_v(x, y, p)
+        kappa_v = p["m"] * v**2 / 2
+        dist_old = distance_to_m(x, y, self.theta_sigma(j=j), p)
+        if premise is None:  # conditions 1) and 2) as they truly held, with the true m on both sides of 1)
+            premise = (kappa_v <= self.kappa_max_true[j]) & (dist_old <= p["delta_m"])
+        new_sigma = 3 - self.sigma[j]
+        ratio = distance_to_m(x, y, self.theta_sigma(new_sigma, j), p) / np.sqrt(phi)
+        out = phi > self.level[j]
+        self.phi_decreasing[j] &= ~out | (phi < self.last_phi_out[j])
+        self.last_phi_out[j] = np.where(out, phi, self.last_phi_out[j])
+        self.ratio_min[j] = np.where(out, np.minimum(self.ratio_min[j], ratio), self.ratio_min[j])
+        self.n_outside[j] += out
+        self.n_inside[j] += ~out
+        self.premise_all[j] &= premise
+        self.n_switch[j] += 1
+        self.k_last[j] = k
+        self.t_last[j] = t
+        self.due[j] = t + p["tau_d"]
+        self.sigma[j] = new_sigma  # in effect from here on
+        e_new = energy(state, self.theta_sigma(j=j), p)  # a new segment of the balance
+        self.balance[j] = e_new + dissipated
+        self.per_energy[j] = _per_energy(e_new)
+        keep = self.n_switch[j] <= self.log_switches
+        jk = j[keep]
+        self.switch_chunks.append({"robot": jk, "i": self.n_switch[jk], "k": np.full(jk.shape, k),
+                                   "t": np.broadcast_to(t, j.shape)[keep], "sigma": new_sigma[keep],
+                                   "x": x[keep], "y": y[keep], "phi": phi[keep], "kappa_v": kappa_v[keep],
+                                   "dist": dist_old[keep], "ratio": ratio[keep],
+                                   "premise": premise[keep]})  # fmt: skip
+
+    def track(self, k):
+        """At t_k: the level set (located robots: the crossing inside the step), the energy balance."""
+        p, dt, live = self.p, self.dt, self.live
+        x, y, *_ = self.state
+        inside = phi_v(x, y, p) <= self.level
+        t0 = (k - 1) * dt
+        grid = ~self.located
+        # the grid: the first state of the final unbroken run of states inside L
+        self.t_enter = np.where(grid & live & inside & ~self.inside, k * dt, self.t_enter)
+        self.t_enter = np.where(grid & live & ~inside, np.nan, self.t_enter)
+        self.inside = np.where(grid & live, inside, self.inside)
+        # located: the crossing on the dense output of the step (or of its second part)
+        j = np.flatnonzero(self.located & live & (inside != self.inside))
+        if j.size:
+            end = tuple(s[j] for s in self.state)
+            if self.split[j].any():
+                sj, ts, first, rest = self.split_at
+                pos = np.searchsorted(sj, j)
+                pos = np.minimum(pos, len(sj) - 1)
+                in_split = self.split[j]
+                start = tuple(np.where(in_split, a[pos], b[j]) for a, b in zip(first, self.prev, strict=True))
+                t_start = np.where(in_split, ts[pos], t0)
+                h = np.where(in_split, rest[pos], dt)
+            else:
+                start, t_start, h = tuple(s[j] for s in self.prev), t0, np.full(j.shape, dt)
+            field = self.field(self.theta_sigma(j=j), j)
+            self.enter_within(j, t_start, start, field(start), end, field(end), h)
+        drift = np.abs(energy(self.state, self.theta_sigma(), p) + self.dissipated - self.balance) * self.per_energy
+        self.drift_max = np.where(live, np.fmax(self.drift_max, drift), self.drift_max)
+        self.inaccurate_k = np.where(live & self.checked & (self.inaccurate_k < 0) & (drift > ENERGY_TOLERANCE), k,
+                                     self.inaccurate_k)  # fmt: skip
+
+    def switch_at_end(self, k):
+        """Switches at t_k itself: on the grid, or located at the step's end."""
+        j = np.flatnonzero(self.switching & self.live)
+        if j.size:
+            self.record_switch(j, k, k * self.dt, tuple(s[j] for s in self.state), self.dissipated[j])
+
+    def hold(self, k):
+        """Zero-order hold: a new input at the samples, after the supervisor."""
+        if self.any_sampled:
+            sample = self.sampled & self.instant & self.live
+            u = self.controller_output(self.seen, self.theta_sigma())
+            self.held = tuple(np.where(sample, a, h) for a, h in zip(u, self.held, strict=True))
+
+    def record(self, k, mask):
+        p, state = self.p, self.state
+        x, y, theta, v, w = (s[mask] for s in state)
+        self.traj_chunks.append({"robot": self.robot[mask], "k": np.full(x.shape, k),
+                                 "t": np.full(x.shape, k * self.dt), "x": x, "y": y, "theta": theta,
+                                 "v": v, "w": w, "sigma": self.sigma[mask],
+                                 "phi": phi_v(state[0], state[1], p)[mask],
+                                 "kappa_v": (p["m"] * state[3] ** 2 / 2)[mask]})  # fmt: skip
+
+    def outputs(self):
+        p = self.p
+        x, y, theta, v, w = self.state
+        return {
+            "x": x, "y": y, "theta": theta, "v": v, "w": w, "sigma": self.sigma,
+            "phi": phi_v(x, y, p), "kappa_v": p["m"] * v**2 / 2,
+            "n_switch": self.n_switch, "n_switch_inside": self.n_inside,
+            "t_last_switch": self.t_last,
+            "t_enter": np.where(~self.diverged, self.t_enter, np.nan),
+            "c_m": self.c_m, "kappa_max": p["kappa_max"],
+            "phi_decreasing": self.phi_decreasing, "premise_all": self.premise_all,
+            "ratio_min": np.where(self.n_outside > 0, self.ratio_min, np.nan),
+            "effort": self.effort,
+            "energy_drift": np.where(self.checked, self.drift_max, np.nan),
+            "t_inaccurate": np.where(self.inaccurate_k >= 0, self.inaccurate_k * self.dt, np.nan),
+            "status": np.where(self.collided, "collided", np.where(self.diverged, "diverged",
+                               np.where(self.inaccurate_k >= 0, "inaccurate", "ok"))).astype(object),
+        }  # fmt: skip

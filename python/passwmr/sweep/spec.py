@@ -21,6 +21,8 @@ It may name [params] and [initial] columns that are not themselves derived.
 `[world]` (obstacles = [[x, y, r], ...], radius, center, kappa) runs every arm in that sphere world
 (passwmr.SphereWorld; docs/semantics.md, "Obstacles"); it is part of the canonical spec, so a
 directory holding the sweep in another world is refused.
+
+`sweep.switching` ("event", the default, or "grid") is simulate's `switching` for every arm.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from .distributions import Distribution, Entry, Fixed, Grid, number, parse_entry
 METHODS = ("random", "sobol", "lhs", "grid")
 SUPERVISORS = ("theorem", "dwell")
 CONTROLLERS = ("switching", "polar")
+SWITCHINGS = ("event", "grid")  # simulate's `switching`: located instants, or the step grid
 NO_SUPERVISOR = "none"  # the supervisor column of a baseline arm
 POSITION = ("radius", "bearing")  # polar initial position about (x_d, y_d)
 INITIAL = ("x0", "y0", "theta0", "v0", "w0", "sigma0", *POSITION)
@@ -55,7 +58,7 @@ PARAMS = (*COLUMNS, *POSITION)
 TABLES = ("sweep", "params", "initial", "bounds", "plot", "world", "run")
 SWEEP_KEYS = (
     "name", "description", "samples", "replicates", "method", "seed", "supervisor", "decouple",
-    "controller", "dt", "t_end", "log_switches",
+    "controller", "dt", "t_end", "log_switches", "switching",
 )  # fmt: skip
 BOUNDS_KEYS = ("factor", "theta_tol")
 WORLD_KEYS = ("obstacles", "radius", "center", "kappa")
@@ -150,6 +153,7 @@ class Spec:
     heatmap: tuple[str, str] | None = None
     controllers: tuple[str, ...] = ("switching",)
     world: SphereWorld | None = None
+    switching: str = "event"
 
     @property
     def sampled(self) -> list[tuple[str, Distribution]]:
@@ -197,6 +201,7 @@ class Spec:
             "decouple": a.decouple,
             "controller": a.controller,
             "world": self.world,
+            "switching": self.switching,
         }
 
     @property
@@ -234,7 +239,7 @@ class Spec:
             "replicates": self.replicates, "method": self.method, "seed": self.seed,
             "supervisor": list(self.supervisors), "decouple": list(self.decouples),
             "controller": list(self.controllers), "dt": self.dt, "t_end": self.t_end,
-            "log_switches": self.log_switches,
+            "log_switches": self.log_switches, "switching": self.switching,
         }  # fmt: skip
         out = {
             "sweep": sweep,
@@ -321,6 +326,7 @@ def parse(text: str, *, default_name: str = "sweep") -> Spec:
             _choice("sweep.controller", c, CONTROLLERS) for c in _listed(sweep, "controller", "switching")
         ),
         world=_world(data["world"]) if "world" in data else None,
+        switching=_choice("sweep.switching", sweep.get("switching", "event"), SWITCHINGS),
         dt=dt,
         t_end=t_end,
         log_switches=_integer("sweep.log_switches", sweep.get("log_switches", 64), 0, 2**63 - 1),

@@ -25,6 +25,6 @@ pub mod team;
 
 pub use batch::{BatchOutput, Kernel, run_batch, run_batch_with, run_columns, validate_columns};
 pub use error::Error;
-pub use params::{COLUMNS, Controller, Robot, Settings, robots_from_columns};
+pub use params::{COLUMNS, Controller, Robot, Settings, Switching, robots_from_columns};
 pub use run::{Outcome, RobotRun, Sample, Status, SwitchRecord, run_robot};
 pub use supervisor::SupervisorKind;

@@ -5,6 +5,7 @@ use crate::baseline::PolarGains;
 use crate::bounds::{cm_bound, kappa_max};
 use crate::control::{ControlLaw, Gains};
 use crate::error::Error;
+pub use crate::events::Switching;
 use crate::model::{Plant, State};
 use crate::potential::Potential;
 use crate::potential::Quadratic;
@@ -124,6 +125,8 @@ pub struct Settings {
     pub record_every: Option<usize>,
     /// Obstacles: the sphere-world potential instead of the quadratic one.
     pub world: Option<World>,
+    /// Switches and t_enter at their located instants, or on the grid.
+    pub switching: Switching,
 }
 
 impl Settings {

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use passwmr_core::sphere_world::{Obstacle, World};
 use passwmr_core::{
-    COLUMNS, Controller, Error, Outcome, Sample, Settings, SupervisorKind, SwitchRecord,
+    COLUMNS, Controller, Error, Outcome, Sample, Settings, SupervisorKind, SwitchRecord, Switching,
     run_columns, validate_columns,
 };
 use pyo3::prelude::*;
@@ -68,6 +68,8 @@ pub(crate) fn parse_settings(
         log_switches: non_negative("log_switches", log_switches)?,
         record_every: positive("record_every", record_every)?,
         world: None,
+        // teams switch on the grid; a robot batch sets its own (settings_of)
+        switching: Switching::Grid,
     };
     let mut threads = positive("threads", threads)?;
     if threads.is_none() && FORKED.load(Ordering::Relaxed) {
@@ -122,6 +124,7 @@ fn settings_of(
     supervisor: &str,
     controller: &str,
     world: Option<&Bound<'_, PyDict>>,
+    switching: &str,
     decouple: bool,
     log_switches: i64,
     record_every: Option<i64>,
@@ -145,6 +148,11 @@ fn settings_of(
                 value: format!("{controller:?}"),
                 reason: "expected \"switching\" or \"polar\"".into(),
             })?;
+        settings.switching = Switching::parse(switching).ok_or_else(|| Error::InvalidSetting {
+            name: "switching",
+            value: format!("{switching:?}"),
+            reason: "expected \"event\" or \"grid\"".into(),
+        })?;
         Ok((settings, threads))
     }))
 }
@@ -159,7 +167,7 @@ fn borrow<'a>(arrays: &'a [PyReadonlyArray1<'_, f64>]) -> PyResult<Vec<&'a [f64]
 
 /// Check the robots' columns and the settings as simulate would, raising InvalidInputError.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads, controller="switching", world=None))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads, controller="switching", world=None, switching="event"))]
 #[allow(clippy::too_many_arguments)]
 fn validate(
     py: Python<'_>,
@@ -172,6 +180,7 @@ fn validate(
     threads: Option<i64>,
     controller: &str,
     world: Option<&Bound<'_, PyDict>>,
+    switching: &str,
 ) -> PyResult<()> {
     let arrays = extract_columns(columns)?;
     let slices = borrow(&arrays)?;
@@ -181,6 +190,7 @@ fn validate(
         supervisor,
         controller,
         world,
+        switching,
         true,
         log_switches,
         record_every,
@@ -200,7 +210,7 @@ type Tables<'py> = (
 
 /// Run the batch; returns (summary, switches, trajectory or None) as dicts of numpy arrays.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller="switching", world=None))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller="switching", world=None, switching="event"))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -214,6 +224,7 @@ fn simulate<'py>(
     threads: Option<i64>,
     controller: &str,
     world: Option<&Bound<'py, PyDict>>,
+    switching: &str,
 ) -> PyResult<Tables<'py>> {
     let arrays = extract_columns(columns)?;
     let slices = borrow(&arrays)?;
@@ -223,6 +234,7 @@ fn simulate<'py>(
         supervisor,
         controller,
         world,
+        switching,
         decouple,
         log_switches,
         record_every,
