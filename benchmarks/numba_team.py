@@ -105,9 +105,9 @@ def run(start, count, robot_in, team_in, graph, rule, dt, n_steps):
     sixth = dt / 6
     for t in prange(n_teams):
         r0, n = start[t], count[t]
-        m = robot_in[5, r0:r0 + n]
-        inertia = robot_in[6, r0:r0 + n]
-        d = robot_in[7, r0:r0 + n]
+        m = robot_in[5, r0 : r0 + n]
+        inertia = robot_in[6, r0 : r0 + n]
+        d = robot_in[7, r0 : r0 + n]
         sigma = int(team_in[0, r0])
         b, b_w, k_w, k_v, k_theta = (team_in[1, r0], team_in[2, r0], team_in[3, r0], team_in[4, r0],
                                      team_in[5, r0])  # fmt: skip
@@ -127,7 +127,7 @@ def run(start, count, robot_in, team_in, graph, rule, dt, n_steps):
 
         s = np.empty((5, n))
         for c in range(5):
-            s[c] = robot_in[c, r0:r0 + n]
+            s[c] = robot_in[c, r0 : r0 + n]
         z = np.empty((5, n))
         k1, k2, k3, k4 = np.empty((5, n)), np.empty((5, n)), np.empty((5, n)), np.empty((5, n))
         k_last = 0
@@ -177,7 +177,7 @@ def run(start, count, robot_in, team_in, graph, rule, dt, n_steps):
                 if phi <= level:
                     inside_switches += 1
         for c in range(5):
-            final[c, r0:r0 + n] = s[c]
+            final[c, r0 : r0 + n] = s[c]
         sigma_out[t] = sigma
         n_switch[t] = switches
         n_inside[t] = inside_switches

@@ -94,8 +94,10 @@ def split(profile: Path) -> dict[str, float]:
         "result frame of simulate() (chunks)": chunk_simulate - core_chunks,
         "sampling (chunks)": sampling_chunks,
         "bound columns": bounds,
-        "chunk frame: concat, astype, sort (rest of simulate_chunk)":
-            simulate_chunk - chunk_simulate - sampling_chunks - bounds,
+        "chunk frame: concat, astype, sort (rest of simulate_chunk)": simulate_chunk
+        - chunk_simulate
+        - sampling_chunks
+        - bounds,
         "pandas -> Arrow (Table.from_pandas)": to_arrow,
         "parquet encode + write (pq.write_table)": parquet,
         "fsync": fsync,

@@ -664,8 +664,10 @@ def main(argv=None) -> int:
         gentle_ns = results.get("workloads", {}).get("gentle", {}).get("passwmr_2t_ns")
         if gentle_ns is None and ("main" in chosen or "noise" in chosen):
             gentle_ns = gentle_reference(args.size, repeats)
-            print(f"gentle robots for the ratios ({SIZES[args.size]['gentle'][0]} robots, "
-                  f"{SIZES[args.size]['gentle'][1]:g} s, passwmr threads=2): {gentle_ns:.2f} ns/robot-step")
+            print(
+                f"gentle robots for the ratios ({SIZES[args.size]['gentle'][0]} robots, "
+                f"{SIZES[args.size]['gentle'][1]:g} s, passwmr threads=2): {gentle_ns:.2f} ns/robot-step"
+            )
         if chosen != ["gentle"]:
             print(f"numba JIT compile {warm_workloads():.1f} s, excluded (warm-up runs first)")
         if "main" in chosen:

@@ -191,7 +191,7 @@ def subset_arms(arms, keep: np.ndarray):
     out, at = [], 0
     for inputs, settings in arms:
         n = len(inputs["x0"])
-        mask = keep[at:at + n]
+        mask = keep[at : at + n]
         at += n
         if mask.any():
             out.append(({k: np.ascontiguousarray(v[mask]) for k, v in inputs.items()}, settings))

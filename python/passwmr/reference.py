@@ -598,12 +598,16 @@ class _Batch:
 
         conditions = [c3, lambda tau: (self.due[j] - t0) - tau]  # 3) and the dwell
         if self.rule == "theorem":
-            conditions += [lambda tau: self.m_hat[j] * at(tau)[3] ** 2 / 2 - p["kappa_max"],  # 1)
-                           lambda tau: distance_to_m(*at(tau)[:2], theta_sigma, p) - p["delta_m"]]  # 2)
+            conditions += [
+                lambda tau: self.m_hat[j] * at(tau)[3] ** 2 / 2 - p["kappa_max"],  # 1)
+                lambda tau: distance_to_m(*at(tau)[:2], theta_sigma, p) - p["delta_m"],
+            ]  # 2)
         tau = np.max([first_true(g, h) for g in conditions], axis=0)
         # conditions 1) and 2) as they truly held at the instant, on the dense output the supervisor saw
         x, y, _theta, v, _w = at(tau)
-        premise = (p["m"] * v**2 / 2 <= self.kappa_max_true[j]) & (distance_to_m(x, y, theta_sigma, p) <= p["delta_m"])
+        premise = (p["m"] * v**2 / 2 <= self.kappa_max_true[j]) & (
+            distance_to_m(x, y, theta_sigma, p) <= p["delta_m"]
+        )
         return tau, premise
 
     def enter_within(self, j, t0, s0, f0, s1, f1, h):
@@ -614,9 +618,11 @@ class _Batch:
         was = self.inside[j]
         entering = now & ~was
         if entering.any():
+
             def g(tau):
                 x, y, *_ = hermite(s0, f0, s1, f1, h, tau)
                 return phi_v(x, y, p) - self.level[j]
+
             tau = first_true(g, np.broadcast_to(h, j.shape).astype(float))
             self.t_enter[j] = np.where(entering, t0 + tau, self.t_enter[j])
         self.t_enter[j] = np.where(~now, np.nan, self.t_enter[j])
@@ -684,7 +690,10 @@ class _Batch:
                 start, t_start, h = tuple(s[j] for s in self.prev), t0, np.full(j.shape, dt)
             field = self.field(self.theta_sigma(j=j), j)
             self.enter_within(j, t_start, start, field(start), end, field(end), h)
-        drift = np.abs(energy(self.state, self.theta_sigma(), p) + self.dissipated - self.balance) * self.per_energy
+        drift = (
+            np.abs(energy(self.state, self.theta_sigma(), p) + self.dissipated - self.balance)
+            * self.per_energy
+        )
         self.drift_max = np.where(live, np.fmax(self.drift_max, drift), self.drift_max)
         self.inaccurate_k = np.where(live & self.checked & (self.inaccurate_k < 0) & (drift > ENERGY_TOLERANCE), k,
                                      self.inaccurate_k)  # fmt: skip

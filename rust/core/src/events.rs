@@ -168,9 +168,17 @@ mod tests {
         let triple = 2 * 49 + 10;
         let cases: [(&str, Box<dyn Fn(f64) -> f64>, usize); 4] = [
             ("linear", Box::new(move |t| root - t), 10),
-            ("convex", Box::new(move |t| (1e4 * (root - t)).exp() - 1.0), 40),
+            (
+                "convex",
+                Box::new(move |t| (1e4 * (root - t)).exp() - 1.0),
+                40,
+            ),
             ("triple root", Box::new(move |t| (root - t).powi(3)), triple),
-            ("flat triple root", Box::new(move |t| (1e3 * (root - t)).tanh().powi(3)), triple),
+            (
+                "flat triple root",
+                Box::new(move |t| (1e3 * (root - t)).tanh().powi(3)),
+                triple,
+            ),
         ];
         let h = 1e-3;
         for (name, g, budget) in cases {
@@ -185,7 +193,10 @@ mod tests {
                 TOLERANCE * h,
             );
             assert!(g(t) <= 0.0, "{name}: the condition must hold at {t}");
-            assert!((t - root).abs() <= 2.0 * TOLERANCE * h, "{name}: {t} vs {root}");
+            assert!(
+                (t - root).abs() <= 2.0 * TOLERANCE * h,
+                "{name}: {t} vs {root}"
+            );
             assert!(calls.get() <= budget, "{name}: {} evaluations", calls.get());
         }
     }

@@ -10,7 +10,8 @@ use crate::actuator::Wheels;
 use crate::baseline::{PolarGains, PolarLaw};
 use crate::control::{ControlLaw, Gains};
 use crate::drive::{Drive, Options};
-use crate::integrator::rk4_step_from;
+use crate::events::{Hermite, Switching, TOLERANCE, crossing, onset};
+use crate::integrator::{HeadingField, rk4_step_by, rk4_step_from};
 use crate::model::{Plant, State, THETA, V, W, X, Y};
 use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
@@ -170,6 +171,26 @@ fn measure<const L: usize>(error: &mut State<Lanes<L>>, robot: &Robot, i: usize,
     }
 }
 
+/// The first step k with k dt >= t (the step in which a dwell ending at t ends).
+fn first_step_at(t: f64, dt: f64) -> u64 {
+    if !(t / dt < 1e18) {
+        return u64::MAX; // beyond any run
+    }
+    let mut k = (t / dt).ceil().max(0.0) as u64;
+    while k > 0 && (k - 1) as f64 * dt >= t {
+        k -= 1;
+    }
+    while (k as f64 * dt) < t {
+        k += 1;
+    }
+    k
+}
+
+/// Where g (of the state) crosses from > 0 to <= 0 on the piece p, from its start.
+fn enter_crossing(p: &Hermite, g: impl Fn(State) -> f64) -> f64 {
+    crossing(|h| g(p.at(h)), 0.0, p.h, TOLERANCE * p.h)
+}
+
 /// Run up to L robots together over [0, t_end]; None if `cancel` was raised meanwhile.
 /// Inlined into each CPU-feature variant of the batch runner, so that its lane loops are
 /// compiled for that instruction set.
@@ -263,7 +284,19 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
     }));
     let kappa_max_true: [f64; L] = std::array::from_fn(|i| robot(i).kappa_max());
     let mut sigma: [u8; L] = std::array::from_fn(|i| robot(i).sigma0);
-    let mut k_last = [0u64; L];
+    // The dwell ends at step k_due (grid: k_last + n_d); a located lane's at the instant `due`.
+    let mut k_due: [u64; L] = supervisor.n_d;
+    let located: [bool; L] = std::array::from_fn(|i| {
+        let r = robot(i);
+        settings.switching == Switching::Event && n_c[i] == 0 && !r.sensor.is_noisy()
+    });
+    let events = located.iter().any(|&e| e);
+    let mut due: [f64; L] = std::array::from_fn(|i| robot(i).tau_d);
+    for i in 0..L {
+        if located[i] {
+            k_due[i] = first_step_at(due[i], dt);
+        }
+    }
     let phi0 = potential.phi_v(s[X], s[Y]);
     let mut inside: [bool; L] = std::array::from_fn(|i| phi0.0[i] <= supervisor.level[i]);
     let mut done: [bool; L] = std::array::from_fn(|i| i >= n); // padding lanes never report
@@ -361,6 +394,8 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         }
         drive.theta_sigma = theta_sigma;
         let (k1, u1, heading) = drive.first_stage(&s);
+        // where a step is split at an event, it is redone from here
+        let (prev, prev_effort, prev_dissipated) = (s, effort, dissipated);
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
         let (next, lost) = rk4_step_from(&drive, &s, heading, k1, dt);
         s = next;
@@ -378,9 +413,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 measure(&mut drive.error, robot(i), i, j);
             }
         }
-        let phi = potential.phi_v(s[X], s[Y]);
-        let kappa_v = plant.kappa_v(s[V]);
-        let dist = potential.dist_along(s[X], s[Y], (normal_cos, normal_sin));
+        let mut phi = potential.phi_v(s[X], s[Y]);
+        let mut kappa_v = plant.kappa_v(s[V]);
+        let mut dist = potential.dist_along(s[X], s[Y], (normal_cos, normal_sin));
         // What the supervisor sees: the measured state, and kappa_v with m_hat.
         let (phi_seen, kappa_seen, dist_seen) = if options.noisy {
             let y = s + drive.error;
@@ -400,16 +435,17 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
 
         // The common case is branch-free over the lanes; a lane that switches, stops being
         // finite or crosses the boundary of L_{delta_o^2} takes the slow path below.
-        let clearance = potential.clearance(s[X], s[Y]);
-        let drift = energy(&s, kappa_v, phi, theta_sigma) + dissipated - balance;
+        let mut clearance = potential.clearance(s[X], s[Y]);
+        let mut drift = energy(&s, kappa_v, phi, theta_sigma) + dissipated - balance;
+        let t = k as f64 * dt;
         let look = |i: usize| Look {
             // not finite, or not in the free space: a collision ends the run like a divergence
             finite: s
                 .iter()
                 .fold(clearance.0[i] > 0.0, |f, c| f & c.0[i].is_finite()),
             now_inside: phi.0[i] <= supervisor.level[i],
-            decision: supervisor.lane(i).decide(
-                k - k_last[i],
+            decision: supervisor.lane(i).decide_dwelt(
+                k >= k_due[i],
                 sigma[i],
                 phi_seen.0[i],
                 kappa_seen.0[i],
@@ -433,8 +469,201 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             attention |= !done[i] & (switch | !l.finite | (l.now_inside != inside[i]) | breaks);
         }
         if attention {
-            let t = k as f64 * dt;
-            let looks: [Look; L] = std::array::from_fn(look);
+            let mut looks: [Look; L] = std::array::from_fn(look);
+            // A switch of lane i at time t in the pack state st (phi, kappa_v, dist of it, the
+            // dissipated energy at t): the new signal and Theorem 1's bookkeeping.
+            macro_rules! switch_lane {
+                ($i:expr, $t:expr, $st:expr, $phi:expr, $kappa:expr, $dist:expr, $lost:expr, $premise:expr) => {{
+                    let (i, t) = ($i, $t);
+                    let b = &mut books[i];
+                    let (x, y) = ($st[X].0[i], $st[Y].0[i]);
+                    sigma[i] = 3 - sigma[i];
+                    if located[i] {
+                        due[i] = t + robot(i).tau_d;
+                        k_due[i] = first_step_at(due[i], dt);
+                    } else {
+                        k_due[i] = k + supervisor.n_d[i];
+                    }
+                    let normal = b.normals[usize::from(sigma[i] - 1)];
+                    theta_sigma.0[i] = robot(i).theta_sigma(sigma[i]);
+                    (normal_cos.0[i], normal_sin.0[i]) = normal;
+                    // a new segment of the balance, with the new signal's potential
+                    let e = energy(&$st, $kappa, $phi, theta_sigma).0[i];
+                    balance.0[i] = e + $lost.0[i];
+                    per_energy[i] = inverse(e);
+                    b.n_switch += 1;
+                    b.t_last_switch = t;
+                    b.premise_all &= $premise;
+                    let new = (Lanes::splat(normal.0), Lanes::splat(normal.1));
+                    let dist_new = at(|x, y| potential.dist_along(x, y, new), i, x, y);
+                    let phi_i = $phi.0[i];
+                    let ratio = dist_new / phi_i.sqrt();
+                    if inside[i] {
+                        b.n_switch_inside += 1;
+                    } else {
+                        b.phi_decreasing &= phi_i < b.phi_last_outside;
+                        b.phi_last_outside = phi_i;
+                        b.ratio_min = b.ratio_min.min(ratio);
+                    }
+                    if b.switches.len() < settings.log_switches {
+                        b.switches.push(SwitchRecord {
+                            i: b.n_switch,
+                            k,
+                            t,
+                            sigma: sigma[i],
+                            x,
+                            y,
+                            phi: phi_i,
+                            kappa_v: $kappa.0[i],
+                            dist: $dist.0[i],
+                            ratio,
+                            premise: $premise,
+                        });
+                    }
+                }};
+            }
+            // Events: lanes whose conditions came to hold inside the step have it split there.
+            let t_prev = (k - 1) as f64 * dt;
+            let mut split = [false; L];
+            let mut tau = [0.0f64; L];
+            // the dense output's end derivative, under the signal the step ran with
+            let f_end = if events {
+                drive.eval_with(&s, s[THETA].sin_cos())
+            } else {
+                s
+            };
+            let hermite = |i: usize,
+                           s0: &State<Lanes<L>>,
+                           f0: &State<Lanes<L>>,
+                           s1: &State<Lanes<L>>,
+                           f1: &State<Lanes<L>>,
+                           h: f64| Hermite {
+                s0: lane_state(s0, i),
+                f0: lane_state(f0, i),
+                s1: lane_state(s1, i),
+                f1: lane_state(f1, i),
+                h,
+            };
+            let mut premise_at = [false; L];
+            for i in 0..n {
+                let l = looks[i];
+                if !(located[i] & !done[i] & l.finite & l.decision.switch & !polar) {
+                    continue;
+                }
+                let p = hermite(i, &prev, &k1, &s, &f_end, dt);
+                let sup = supervisor.lane(i);
+                let normal = (Lanes::splat(normal_cos.0[i]), Lanes::splat(normal_sin.0[i]));
+                let dist_at =
+                    |z: State| at(|x, y| potential.dist_along(x, y, normal), i, z[X], z[Y]);
+                let phi_at = |z: State| at(|x, y| potential.phi_v(x, y), i, z[X], z[Y]);
+                let one = sigma[i] == 1;
+                let c1 = |h: f64| robot(i).estimate.kappa_v(p.at(h)[V]) - sup.kappa_max;
+                let c2 = |h: f64| dist_at(p.at(h)) - sup.delta_m;
+                let c3 = |h: f64| {
+                    if one {
+                        sup.level - phi_at(p.at(h))
+                    } else {
+                        -1.0
+                    }
+                };
+                let dwell = |h: f64| (due[i] - t_prev) - h;
+                let onset_at = if supervisor.kind == crate::supervisor::SupervisorKind::Theorem {
+                    onset(&[&c1, &c2, &c3, &dwell], dt)
+                } else {
+                    onset(&[&c3, &dwell], dt)
+                };
+                if onset_at < dt {
+                    split[i] = true;
+                    tau[i] = onset_at;
+                    // conditions 1)-2) as they truly held there, on what the supervisor saw
+                    let z = p.at(onset_at);
+                    premise_at[i] = (robot(i).plant.kappa_v(z[V]) <= kappa_max_true[i])
+                        & (dist_at(z) <= supervisor.delta_m[i]);
+                }
+            }
+            // the second piece of a split step, for the level set's crossing after the switch
+            let mut second: [Option<(f64, Hermite)>; L] = [None; L];
+            if split.iter().any(|&x| x) {
+                let h1 = Lanes::from_fn(|i| if split[i] { tau[i] } else { 0.0 });
+                let h2 = Lanes::from_fn(|i| if split[i] { dt - tau[i] } else { 0.0 });
+                let (star, lost1) = rk4_step_by(&drive, &prev, heading, k1, h1);
+                // a switch at the step's start keeps its state as it is
+                let moved: [bool; L] = std::array::from_fn(|i| tau[i] > 0.0);
+                let star = State::from_fn(|j, _| Lanes::select(moved, star[j], prev[j]));
+                let f_old = drive.eval_with(&star, star[THETA].sin_cos());
+                let phi_star = potential.phi_v(star[X], star[Y]);
+                let kappa_star = plant.kappa_v(star[V]);
+                let dist_star = potential.dist_along(star[X], star[Y], (normal_cos, normal_sin));
+                let dissipated_star = prev_dissipated + lost1;
+                for i in (0..n).filter(|&i| split[i]) {
+                    let t_star = t_prev + tau[i];
+                    // the level set at the switch instant
+                    let now_inside = phi_star.0[i] <= supervisor.level[i];
+                    if now_inside != inside[i] {
+                        inside[i] = now_inside;
+                        books[i].t_enter = if now_inside {
+                            let p = hermite(i, &prev, &k1, &star, &f_old, tau[i]);
+                            t_prev
+                                + enter_crossing(&p, |z| {
+                                    at(|x, y| potential.phi_v(x, y), i, z[X], z[Y])
+                                        - supervisor.level[i]
+                                })
+                        } else {
+                            f64::NAN
+                        };
+                    }
+                    switch_lane!(
+                        i,
+                        t_star,
+                        star,
+                        phi_star,
+                        kappa_star,
+                        dist_star,
+                        dissipated_star,
+                        premise_at[i]
+                    );
+                }
+                drive.theta_sigma = theta_sigma;
+                let (k1_star, u_star, heading_star) = drive.first_stage(&star);
+                let (end, lost2) = rk4_step_by(&drive, &star, heading_star, k1_star, h2);
+                let u1_square = u1[0] * u1[0] + u1[1] * u1[1];
+                let u_star_square = u_star[0] * u_star[0] + u_star[1] * u_star[1];
+                let split_effort = prev_effort + u1_square * h1 + u_star_square * h2;
+                let split_dissipated = dissipated_star + lost2;
+                for i in (0..n).filter(|&i| split[i]) {
+                    for j in 0..5 {
+                        s[j].0[i] = end[j].0[i];
+                    }
+                    effort.0[i] = split_effort.0[i];
+                    dissipated.0[i] = split_dissipated.0[i];
+                }
+                // what the rest of the step sees at t_k, after the switch
+                let f_new = drive.eval_with(&s, s[THETA].sin_cos());
+                for i in (0..n).filter(|&i| split[i]) {
+                    second[i] = Some((
+                        t_prev + tau[i],
+                        hermite(i, &star, &k1_star, &s, &f_new, dt - tau[i]),
+                    ));
+                }
+                phi = potential.phi_v(s[X], s[Y]);
+                kappa_v = plant.kappa_v(s[V]);
+                dist = potential.dist_along(s[X], s[Y], (normal_cos, normal_sin));
+                clearance = potential.clearance(s[X], s[Y]);
+                drift = energy(&s, kappa_v, phi, theta_sigma) + dissipated - balance;
+                for i in (0..n).filter(|&i| split[i]) {
+                    looks[i] = Look {
+                        finite: s
+                            .iter()
+                            .fold(clearance.0[i] > 0.0, |f, c| f & c.0[i].is_finite()),
+                        now_inside: phi.0[i] <= supervisor.level[i],
+                        decision: Decision {
+                            switch: false,
+                            premise: true,
+                        },
+                        drift: drift.0[i].abs() * per_energy[i],
+                    };
+                }
+            }
             for i in 0..n {
                 if done[i] {
                     continue;
@@ -467,51 +696,27 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
                 }
                 if now_inside != inside[i] {
                     inside[i] = now_inside;
-                    b.t_enter = if inside[i] { t } else { f64::NAN };
+                    b.t_enter = match (now_inside, located[i], second[i]) {
+                        (false, _, _) => f64::NAN,
+                        (true, false, _) => t,
+                        // located: the crossing on the dense output of the step, or of its
+                        // piece after a switch
+                        (true, true, piece) => {
+                            let (t0, p) =
+                                piece.unwrap_or((t_prev, hermite(i, &prev, &k1, &s, &f_end, dt)));
+                            t0 + enter_crossing(&p, |z| {
+                                at(|x, y| potential.phi_v(x, y), i, z[X], z[Y])
+                                    - supervisor.level[i]
+                            })
+                        }
+                    };
                 }
                 if checked[i] & !broken[i] & (drift > ENERGY_TOLERANCE) {
                     broken[i] = true;
                     b.t_inaccurate = t;
                 }
                 if switch {
-                    let (x, y) = (s[X].0[i], s[Y].0[i]);
-                    sigma[i] = 3 - sigma[i];
-                    k_last[i] = k;
-                    let normal = b.normals[usize::from(sigma[i] - 1)];
-                    theta_sigma.0[i] = robot(i).theta_sigma(sigma[i]);
-                    (normal_cos.0[i], normal_sin.0[i]) = normal;
-                    // a new segment of the balance, with the new signal's potential
-                    let e = energy(&s, kappa_v, phi, theta_sigma).0[i];
-                    balance.0[i] = e + dissipated.0[i];
-                    per_energy[i] = inverse(e);
-                    b.n_switch += 1;
-                    b.t_last_switch = t;
-                    b.premise_all &= premise;
-                    let new = (Lanes::splat(normal.0), Lanes::splat(normal.1));
-                    let dist_new = at(|x, y| potential.dist_along(x, y, new), i, x, y);
-                    let ratio = dist_new / phi.0[i].sqrt();
-                    if inside[i] {
-                        b.n_switch_inside += 1;
-                    } else {
-                        b.phi_decreasing &= phi.0[i] < b.phi_last_outside;
-                        b.phi_last_outside = phi.0[i];
-                        b.ratio_min = b.ratio_min.min(ratio);
-                    }
-                    if b.switches.len() < settings.log_switches {
-                        b.switches.push(SwitchRecord {
-                            i: b.n_switch,
-                            k,
-                            t,
-                            sigma: sigma[i],
-                            x,
-                            y,
-                            phi: phi.0[i],
-                            kappa_v: kappa_v.0[i],
-                            dist: dist.0[i],
-                            ratio,
-                            premise,
-                        });
-                    }
+                    switch_lane!(i, t, s, phi, kappa_v, dist, dissipated, premise);
                 }
             }
             if done.iter().all(|&d| d) {

@@ -52,10 +52,23 @@ impl Supervisor {
         kappa_v: f64,
         dist_old: f64,
     ) -> Decision {
+        self.decide_dwelt(steps_since >= self.n_d, sigma, phi_v, kappa_v, dist_old)
+    }
+
+    /// [`Supervisor::decide`] with `dwelt` = whether the dwell has passed (a run that locates its
+    /// switches counts the dwell in time, not in steps).
+    #[inline(always)]
+    pub fn decide_dwelt(
+        &self,
+        dwelt: bool,
+        sigma: u8,
+        phi_v: f64,
+        kappa_v: f64,
+        dist_old: f64,
+    ) -> Decision {
         let slow = kappa_v <= self.kappa_max; // 1)
         let near = dist_old <= self.delta_m; // 2)
         let needed = (phi_v > self.level) | (sigma != 1); // 3a) or 3b)
-        let dwelt = steps_since >= self.n_d;
         let premise = slow & near;
         // `&` and `|`, not `&&` and `||`: no branch, so a pack's lanes decide in SIMD
         let theorem = self.kind == SupervisorKind::Theorem;
