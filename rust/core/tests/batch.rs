@@ -94,8 +94,11 @@ fn theorem_supervisor_keeps_the_claims_of_theorem_1_as_its_log_shows() {
             let dist_old = (ex * theta_old.cos() + ey * theta_old.sin()).abs();
             let phi = r.potential.k_v / 2.0 * (ex * ex + ey * ey);
             assert!((s.phi - phi).abs() <= 1e-12 * phi, "robot {i}: {s:?}");
+            // the log holds the state at the located instant, which agrees with the dense
+            // output the supervisor judged to O(dt^5): a binding condition holds to rounding
+            let slack = 1.0 + 1e-9;
             assert!(
-                s.kappa_v <= kappa_max && dist_old <= r.delta_m,
+                s.kappa_v <= kappa_max * slack && dist_old <= r.delta_m * slack,
                 "robot {i}: {s:?}"
             );
             if phi > level {
@@ -120,7 +123,7 @@ fn theorem_supervisor_keeps_the_claims_of_theorem_1_as_its_log_shows() {
         );
         for pair in run.switches.windows(2) {
             assert_ne!(pair[0].sigma, pair[1].sigma);
-            assert!(pair[1].k - pair[0].k >= (r.tau_d / settings.dt).round() as u64);
+            assert!(pair[1].t - pair[0].t >= r.tau_d - 1e-12); // the dwell, in time
         }
     }
     assert!(

@@ -58,6 +58,9 @@ fn run(robot: &Robot, settings: &Settings) -> RobotRun {
     let mut settings = settings.clone();
     settings.record_every = Some(1);
     settings.log_switches = 100_000;
+    // the log is recomputed from the trajectory at the switch's step: the grid's switches
+    // (tests/events.rs checks the located ones)
+    settings.switching = passwmr_core::Switching::Grid;
     run_robot(robot, &settings, &AtomicBool::new(false)).unwrap()
 }
 
