@@ -33,7 +33,7 @@ SAFE = spec(b={"dist": "loguniform", "low": 200.0, "high": 300.0})  # high dampi
 
 
 def test_theorem1_phi_decreasing_counterexample_is_real():
-    r = passwmr.simulate({**ROBOT, **START}, dt=1e-3, t_end=3.0, log_switches=64)
+    r = passwmr.simulate({**ROBOT, **START}, dt=1e-3, t_end=3.0, log_switches=64, switching="grid")
     assert not r.summary["phi_decreasing"].iloc[0]
     assert r.summary["c_m"].iloc[0] * 10.0 >= 10 * 0.005  # the hypothesis c_m delta_o >= 10 delta_m
     phi = r.switches["phi"].to_numpy()
