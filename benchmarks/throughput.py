@@ -16,6 +16,10 @@ graphs) and "noise" (the robustness-noise sweep's robots, the same SplitMix64 no
     python benchmarks/throughput.py --size tiny      # tiny sizes, one run each: agreement, no timing claims
     python benchmarks/throughput.py --quick          # the gentle agreement only (CI)
     python benchmarks/throughput.py --json out.json  # also write the results
+    python benchmarks/throughput.py --switching grid # time passwmr on the grid (default: event)
+
+passwmr is timed with switching="event" (simulate's default) unless --switching grid; the numba
+kernel switches on the grid, so every agreement check runs passwmr on the grid.
 
 Every workload ends with a line `summary: workload=NAME key=value ...` (ns per robot-step: medians).
 """
@@ -86,14 +90,20 @@ def subset(columns: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
 # -- the three implementations, each returning the summary columns that are compared ----------------
 
 
-def run_passwmr(columns, t_end, threads=None):
+# simulate's `switching` in the timed passwmr runs (--switching). The numba kernel switches on the
+# grid (t_k), so the agreement with it and with numpy is always taken on passwmr's grid runs.
+SWITCHING = "event"
+
+
+def run_passwmr(columns, t_end, threads=None, switching=None):
     result = passwmr.simulate(columns, dt=DT, t_end=t_end, supervisor="theorem", log_switches=0,
-                              threads=threads)  # fmt: skip
+                              threads=threads, switching=switching or SWITCHING)  # fmt: skip
     return {name: result.summary[name].to_numpy() for name in (*STATE, *EXACT, "effort")}
 
 
 def run_numpy(columns, t_end):
-    result = reference.simulate(columns, dt=DT, t_end=t_end, supervisor="theorem", log_switches=0)
+    result = reference.simulate(columns, dt=DT, t_end=t_end, supervisor="theorem", log_switches=0,
+                                switching="grid")  # fmt: skip
     return {name: result.summary[name].to_numpy() for name in (*STATE, *EXACT, "effort")}
 
 
@@ -308,7 +318,8 @@ def quick(results: dict) -> bool:
     n, t_end = 256, 5.0
     columns = robots(n)
     results["numba_compile_s"] = warm_numba()
-    core, numba, numpy = run_passwmr(columns, t_end), run_numba(columns, t_end), run_numpy(columns, t_end)
+    core, numba = run_passwmr(columns, t_end, switching="grid"), run_numba(columns, t_end)
+    numpy = run_numpy(columns, t_end)
     ok, line, detail = agreement(core, numba, numpy, n, n)
     results["problem"] = {"robots": n, "t_end": t_end, "dt": DT, "supervisor": "theorem"}
     results["agreement"] = detail
@@ -323,7 +334,7 @@ def full(results: dict, n: int, t_end: float, n_numpy: int) -> bool:
     results["problem"] = {"robots": n, "t_end": t_end, "dt": DT, "steps": steps, "supervisor": "theorem",
                           "log_switches": 0, "numpy_robots": n_numpy}  # fmt: skip
     print(f"problem: {n} robots, theorem supervisor, dt = {DT:g}, t_end = {t_end:g} s ({steps} steps), "
-          f"log_switches = 0; times are the best of the runs shown")  # fmt: skip
+          f"log_switches = 0, switching = {SWITCHING!r}; times are the best of the runs shown")  # fmt: skip
 
     import numba
 
@@ -377,7 +388,8 @@ def full(results: dict, n: int, t_end: float, n_numpy: int) -> bool:
     results.setdefault("workloads", {})["gentle"] = gentle
     print_summary("gentle", gentle)
 
-    ok, line, detail = agreement(core, numba_out, numpy_out, n, n_numpy)
+    grid = core if SWITCHING == "grid" else run_passwmr(columns, t_end, switching="grid")
+    ok, line, detail = agreement(grid, numba_out, numpy_out, n, n_numpy)
     same_threads = all(np.array_equal(core[c], core_1[c]) for c in (*STATE, "n_switch"))
     results["agreement"] = {**detail, "passwmr_threads_bit_identical": same_threads}
     print(line)
@@ -450,7 +462,7 @@ def timed_median(fn, repeats: int):
 def print_summary(name: str, values: dict) -> None:
     """The machine-readable line of a workload: `summary: workload=NAME key=value ...` (load: the
     1-minute load average at its end)."""
-    values = {**values, "load": os.getloadavg()[0]}
+    values = {**values, "switching": SWITCHING, "load": os.getloadavg()[0]}
     parts = [f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in values.items()]
     print(f"summary: workload={name} " + " ".join(parts))
 
@@ -487,6 +499,11 @@ def gentle_reference(size: str, repeats: int) -> float:
     return ns_per_step(median, n, t_end)
 
 
+def grid_run(arms, timed_out: dict) -> dict:
+    """passwmr's outputs on the grid, for the agreement with numba: the timed run's if it was on it."""
+    return timed_out if SWITCHING == "grid" else workloads.run_arms(arms, threads=2, switching="grid")
+
+
 def workload_main(results: dict, size: str, repeats: int, gentle_ns: float | None) -> bool:
     spec, arms = workloads.sweep_arms("default.toml", SIZES[size]["main"])
     n = sum(len(a[0]["x0"]) for a in arms)
@@ -495,9 +512,9 @@ def workload_main(results: dict, size: str, repeats: int, gentle_ns: float | Non
     print(f"workload main: the default sweep's robots 0..{n - 1} (sweeps/default.toml through "
           f"passwmr.sweep.sampling: {per_arm}), dt = {spec.dt:g}, {spec.t_end:g} s ({steps} steps), "
           f"log_switches = {spec.log_switches}; {repeats} runs each, medians")  # fmt: skip
-    ns, out, extra = three_ways(lambda t: workloads.run_arms(arms, threads=t),
+    ns, out, extra = three_ways(lambda t: workloads.run_arms(arms, threads=t, switching=SWITCHING),
                                 lambda: workloads.run_arms_numba(arms), n * steps, repeats)  # fmt: skip
-    detail = workloads.compare(out["passwmr_2t_ns"], out["numba_ns"])
+    detail = workloads.compare(grid_run(arms, out["passwmr_2t_ns"]), out["numba_ns"])
     print("    " + workloads.describe(detail))
 
     # The issue's split: robots with a state component decayed below 1e-154 (subnormal squares) by the
@@ -513,7 +530,9 @@ def workload_main(results: dict, size: str, repeats: int, gentle_ns: float | Non
         early = [(inputs, {**settings, "t_end": EARLY}) for inputs, settings in part]
         m = int(keep.sum())
         for tag, runs, work in (("", part, m * steps), (f"first {EARLY:g} s ", early, m * early_steps)):
-            core_t, core_times, _ = timed_median(lambda p=runs: workloads.run_arms(p, threads=2), repeats)
+            core_t, core_times, _ = timed_median(
+                lambda p=runs: workloads.run_arms(p, threads=2, switching=SWITCHING), repeats
+            )
             numba_t, numba_times, _ = timed_median(lambda p=runs: workloads.run_arms_numba(p), repeats)
             label, key = f"{name} ({m} robots) {tag}", f"{name}_{'early_' if tag else ''}"
             split[f"{key}passwmr_2t_ns"] = print_row(f"{label}passwmr threads=2", core_t, core_times, work)
@@ -588,13 +607,14 @@ def workload_noise(results: dict, size: str, repeats: int, gentle_ns: float | No
     draw_dev = max(float(d.max()) for d in draws)
     print(f"    noise draws n_j (j = 0..49): {draws_same} of {50 * sd.size} components equal to the "
           f"reference's bit for bit; the largest difference {draw_dev:.1e}")  # fmt: skip
-    ns, out, extra = three_ways(lambda t: workloads.run_arms(arms, threads=t),
+    ns, out, extra = three_ways(lambda t: workloads.run_arms(arms, threads=t, switching=SWITCHING),
                                 lambda: workloads.run_arms_numba(arms), n * steps, repeats)  # fmt: skip
-    detail = workloads.compare(out["passwmr_2t_ns"], out["numba_ns"])
+    detail = workloads.compare(grid_run(arms, out["passwmr_2t_ns"]), out["numba_ns"])
     print("    " + workloads.describe(detail))
     quiet = [({**inputs, **{c: np.zeros_like(inputs[c]) for c in numba_kernel.NOISE}}, settings)
              for inputs, settings in arms]  # fmt: skip
-    quiet_t, quiet_times, _ = timed_median(lambda: workloads.run_arms(quiet, threads=2), repeats)
+    quiet_t, quiet_times, _ = timed_median(lambda: workloads.run_arms(quiet, threads=2, switching=SWITCHING),
+                                           repeats)  # fmt: skip
     quiet_ns = print_row("the same robots noiseless, passwmr threads=2", quiet_t, quiet_times, n * steps)
     summary = {"robots": n, "steps": steps, **ns, "noiseless_twin_2t_ns": quiet_ns,
                "over_noiseless_twin": ns["passwmr_2t_ns"] / quiet_ns}  # fmt: skip
@@ -631,8 +651,12 @@ def main(argv=None) -> int:
     parser.add_argument("--size", choices=tuple(SIZES), default="full",
                         help="main, team, noise sizes (tiny: one run each; gentle as --quick)")  # fmt: skip
     parser.add_argument("--repeats", type=int, default=3, help="runs per measurement (medians reported)")
+    parser.add_argument("--switching", choices=("event", "grid"), default="event",
+                        help="simulate's switching in the timed runs (agreement: on the grid)")  # fmt: skip
     parser.add_argument("--rss-child", nargs=2, metavar=("N", "T_END"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    global SWITCHING
+    SWITCHING = args.switching
     if args.rss_child:
         rss_child(int(args.rss_child[0]), float(args.rss_child[1]))
         return 0

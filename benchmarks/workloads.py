@@ -93,11 +93,13 @@ def teams(n_teams: int, size: int, graph: str, seed: int = 6) -> dict[str, np.nd
 # -- the runs ---------------------------------------------------------------------------------------
 
 
-def run_arms(arms, threads=None) -> dict[str, np.ndarray]:
-    """Every arm through passwmr.simulate (as the sweep calls it), the summaries concatenated by arm."""
+def run_arms(arms, threads=None, switching=None) -> dict[str, np.ndarray]:
+    """Every arm through passwmr.simulate (as the sweep calls it), the summaries concatenated by arm;
+    `switching` in place of the spec's where given."""
     parts = []
     for inputs, settings in arms:
-        result = passwmr.simulate(inputs, **settings, threads=threads)
+        chosen = settings if switching is None else {**settings, "switching": switching}
+        result = passwmr.simulate(inputs, **chosen, threads=threads)
         parts.append({name: result.summary[name].to_numpy() for name in (*STATE, *EXACT, "effort")})
     return {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -124,6 +125,23 @@ def test_a_directory_holding_a_different_sweep_is_refused(reference):
     assert "holds a different sweep" in message
     assert "sweep.samples = 8 there, 16 here" in message and "params.b.high = 8.0 there, 9.0 here" in message
     runner.run(parse(SPEC), reference.root, progress=False)  # the same spec: nothing to do, accepted
+
+
+def test_a_directory_of_an_earlier_version_is_refused(reference, tmp_path):
+    # 0.2.0 switched on the grid and wrote no sweep.switching, which now parses as "event": only the
+    # version tells its directory apart, and resuming it would mix grid and located switches
+    out = tmp_path / "old"
+    shutil.copytree(reference.root, out)
+    toml = out / "sweep.toml"
+    ours = f'passwmr = "{passwmr.__version__}"'
+    text = toml.read_text()
+    assert ours in text and passwmr.__version__ != "0.2.0"
+    lines = [line for line in text.replace(ours, 'passwmr = "0.2.0"').splitlines()
+             if not line.startswith("switching = ")]  # fmt: skip
+    toml.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InvalidInputError) as info:
+        runner.run(parse(SPEC), out, progress=False)
+    assert f"run.passwmr = '0.2.0' there, '{passwmr.__version__}' here" in str(info.value)
 
 
 def test_a_directory_that_is_not_a_sweep_is_refused(tmp_path):

@@ -560,8 +560,9 @@ class _Batch:
         running = ~self.diverged
         self.dissipated = np.where(running, self.dissipated + lost, self.dissipated)
         self.effort = np.where(running, self.effort + (u1[0] * u1[0] + u1[1] * u1[1]) * self.dt, self.effort)
-        self.state = (new if running.all()
-                      else tuple(np.where(running, a, b) for a, b in zip(new, self.state, strict=True)))  # fmt: skip
+        if not running.all():
+            new = tuple(np.where(running, a, b) for a, b in zip(new, self.state, strict=True))
+        self.state = new
         self.stop(running)
         self.split = np.zeros(self.n, bool)  # robots whose step was split at a switch
         self.was_inside = self.inside.copy()
@@ -739,8 +740,8 @@ class _Batch:
             * self.per_energy
         )
         self.drift_max = np.where(live, np.fmax(self.drift_max, drift), self.drift_max)
-        self.inaccurate_k = np.where(live & self.checked & (self.inaccurate_k < 0) & (drift > ENERGY_TOLERANCE), k,
-                                     self.inaccurate_k)  # fmt: skip
+        breaks = live & self.checked & (self.inaccurate_k < 0) & (drift > ENERGY_TOLERANCE)
+        self.inaccurate_k = np.where(breaks, k, self.inaccurate_k)
 
     def switch_at_end(self, k):
         """Switches at t_k itself: on the grid, or located at the step's end."""

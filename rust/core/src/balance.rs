@@ -84,6 +84,20 @@ impl<const L: usize> Balance<L> {
         counted & self.breaking(i, drift)
     }
 
+    /// Lane i's drift after a step that was redone (split at a switch): the largest drift is
+    /// again `before` (what it was before the step) and then tracks `drift`, the redone step's.
+    #[inline(always)]
+    pub fn retrack(&mut self, i: usize, before: f64, counted: bool, drift: f64) {
+        self.drift_max[i] = before;
+        self.track(i, counted, drift);
+    }
+
+    /// Each lane's largest drift so far.
+    #[inline(always)]
+    pub fn drift_max(&self) -> [f64; L] {
+        self.drift_max
+    }
+
     /// Whether lane i's drift breaks the tolerance for the first time.
     #[inline(always)]
     pub fn breaking(&self, i: usize, drift: f64) -> bool {

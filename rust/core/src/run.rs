@@ -332,7 +332,8 @@ struct At<'a, const L: usize> {
     m: Measures<L>,
 }
 
-/// Step k's start, from which a step split at an event is redone.
+/// Step k's start, from which a step split at an event is redone: kept only by packs with
+/// located lanes, so that a grid pack's step copies nothing.
 struct Start<const L: usize> {
     s: State<Lanes<L>>,
     k1: State<Lanes<L>>,
@@ -340,6 +341,8 @@ struct Start<const L: usize> {
     heading: (Lanes<L>, Lanes<L>),
     effort: Lanes<L>,
     dissipated: Lanes<L>,
+    /// The balance's largest drift before the step: a split step's drift is the one after it.
+    drift_max: [f64; L],
 }
 
 /// What the run sees of one lane after a step.
@@ -709,14 +712,19 @@ impl<const L: usize> Step<L> {
             .energy(s, m.kappa_v, m.phi, self.signal.theta_sigma);
         let drift = self.balance.drift(energy);
         for i in (0..pack.n).filter(|&i| split[i]) {
+            // the step's drift is that of the state it ends in, on the segment begun at t*
+            // (docs/semantics.md, "Energy balance"), not that of the step it replaced
+            let finite = s
+                .iter()
+                .fold(m.clearance.0[i] > 0.0, |f, c| f & c.0[i].is_finite());
+            self.balance
+                .retrack(i, start.drift_max[i], finite, drift[i]);
             pieces[i] = Some((
                 t_prev + tau[i],
                 hermite(i, (&star, &k1_star), (s, &f_new), dt - tau[i]),
             ));
             looks[i] = Look {
-                finite: s
-                    .iter()
-                    .fold(m.clearance.0[i] > 0.0, |f, c| f & c.0[i].is_finite()),
+                finite,
                 now_inside: m.phi.0[i] <= pack.supervisor.level[i],
                 decision: Decision {
                     switch: false,
@@ -941,13 +949,19 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         drive.theta_sigma = step.signal.theta_sigma;
         let (k1, u1, heading) = drive.first_stage(&s);
         // where a step is split at an event, it is redone from here
-        let start = Start {
-            s,
-            k1,
-            u1,
-            heading,
-            effort,
-            dissipated: step.balance.dissipated,
+        // (an `if`, not bool::then: a closure here would lose the kernel's target features)
+        let start = if pack.events {
+            Some(Start {
+                s,
+                k1,
+                u1,
+                heading,
+                effort,
+                dissipated: step.balance.dissipated,
+                drift_max: step.balance.drift_max(),
+            })
+        } else {
+            None
         };
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
         let (next, lost) = rk4_step_from(&drive, &s, heading, k1, dt);
@@ -975,18 +989,11 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         }
         if attention {
             let mut looks: [Look; L] = std::array::from_fn(|i| pack.look(i, k, &s, &m, &step));
-            let pieces = if pack.events {
-                step.locate(
-                    &pack,
-                    &mut drive,
-                    k,
-                    &start,
-                    &mut s,
-                    &mut effort,
-                    &mut looks,
-                )
-            } else {
-                [None; L]
+            let pieces = match &start {
+                Some(start) => {
+                    step.locate(&pack, &mut drive, k, start, &mut s, &mut effort, &mut looks)
+                }
+                None => [None; L],
             };
             let at = At {
                 k,

@@ -5,33 +5,12 @@ mod common;
 
 use std::sync::atomic::AtomicBool;
 
-use passwmr_core::{
-    Error, Kernel, Robot, Settings, SupervisorKind, run_batch, run_batch_with, run_robot,
-};
-
-fn random_robots(n: usize, settings: &Settings) -> Vec<Robot> {
-    let mut stream = common::Stream(11);
-    let rows: Vec<Vec<(&str, f64)>> = (0..n)
-        .map(|_| {
-            vec![
-                ("x0", stream.uniform(-2.0, 2.0)),
-                ("y0", stream.uniform(-2.0, 2.0)),
-                ("theta0", stream.uniform(-3.1, 3.1)),
-                ("b", stream.uniform(0.5, 3.0)),
-                ("theta2", stream.uniform(0.6, 1.5)),
-                ("d", stream.uniform(0.0, 0.3)),
-                ("tau_d", stream.uniform(0.0, 1.0)),
-            ]
-        })
-        .collect();
-    let refs: Vec<&[(&str, f64)]> = rows.iter().map(Vec::as_slice).collect();
-    common::robots(&refs, settings).unwrap()
-}
+use passwmr_core::{Error, Kernel, SupervisorKind, run_batch, run_batch_with, run_robot};
 
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let settings = common::settings(SupervisorKind::Theorem, 2e-3, 20.0);
-    let robots = random_robots(64, &settings);
+    let robots = common::random_robots(64, &settings, 11);
     let cancel = AtomicBool::new(false);
     let one = run_batch(&robots, &settings, Some(1), &cancel).unwrap();
     let three = run_batch(&robots, &settings, Some(3), &cancel).unwrap();
@@ -48,7 +27,7 @@ fn every_kernel_and_pack_width_gives_the_single_robot_result_bit_for_bit() {
     // Packs of 4, 8 or 16 lanes, baseline or AVX: a robot's arithmetic is the same.
     let mut settings = common::settings(SupervisorKind::Dwell, 2e-3, 12.0);
     settings.record_every = Some(100);
-    let robots = random_robots(37, &settings); // not a multiple of any pack width
+    let robots = common::random_robots(37, &settings, 11); // not a multiple of any pack width
     let cancel = AtomicBool::new(false);
     let alone: Vec<_> = robots
         .iter()
@@ -64,7 +43,7 @@ fn every_kernel_and_pack_width_gives_the_single_robot_result_bit_for_bit() {
 #[test]
 fn a_raised_cancel_flag_interrupts_the_batch() {
     let settings = common::settings(SupervisorKind::Theorem, 1e-3, 30.0);
-    let robots = random_robots(4, &settings);
+    let robots = common::random_robots(4, &settings, 11);
     let cancel = AtomicBool::new(true);
     assert_eq!(
         run_batch(&robots, &settings, Some(1), &cancel),
@@ -80,7 +59,7 @@ fn theorem_supervisor_keeps_the_claims_of_theorem_1_as_its_log_shows() {
     // distance to M_old recomputed from the logged x, y; phi_v strictly falling from switch to
     // switch outside L; at most one switch inside L. The reported flags must be the log's.
     let settings = common::settings(SupervisorKind::Theorem, 2e-3, 60.0);
-    let robots = random_robots(48, &settings);
+    let robots = common::random_robots(48, &settings, 11);
     let runs = run_batch(&robots, &settings, None, &AtomicBool::new(false)).unwrap();
     let mut outside = 0;
     for (i, (run, r)) in runs.iter().zip(&robots).enumerate() {
@@ -148,7 +127,7 @@ fn dwell_supervisor_switches_every_n_d_steps_outside_the_level_set() {
 fn zero_threads_are_refused_whatever_the_batch_size() {
     let settings = common::settings(SupervisorKind::Theorem, 1e-3, 0.01);
     for n in [1, 100] {
-        let robots = random_robots(n, &settings);
+        let robots = common::random_robots(n, &settings, 11);
         let got = run_batch(&robots, &settings, Some(0), &AtomicBool::new(false));
         assert!(
             matches!(

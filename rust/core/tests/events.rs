@@ -6,33 +6,14 @@ mod common;
 
 use std::sync::atomic::AtomicBool;
 
-use passwmr_core::{Kernel, Robot, Settings, SupervisorKind, Switching, run_batch_with, run_robot};
-
-fn random_robots(n: usize, settings: &Settings, seed: u64) -> Vec<Robot> {
-    let mut stream = common::Stream(seed);
-    let rows: Vec<Vec<(&str, f64)>> = (0..n)
-        .map(|_| {
-            vec![
-                ("x0", stream.uniform(-2.0, 2.0)),
-                ("y0", stream.uniform(-2.0, 2.0)),
-                ("theta0", stream.uniform(-3.1, 3.1)),
-                ("b", stream.uniform(0.5, 3.0)),
-                ("theta2", stream.uniform(0.6, 1.5)),
-                ("d", stream.uniform(0.0, 0.3)),
-                ("tau_d", stream.uniform(0.0, 1.0)),
-            ]
-        })
-        .collect();
-    let refs: Vec<&[(&str, f64)]> = rows.iter().map(Vec::as_slice).collect();
-    common::robots(&refs, settings).unwrap()
-}
+use passwmr_core::{Kernel, SupervisorKind, Switching, run_batch_with, run_robot};
 
 #[test]
 fn located_switches_do_not_depend_on_pack_mates_threads_or_kernel() {
     for supervisor in [SupervisorKind::Theorem, SupervisorKind::Dwell] {
         let mut settings = common::settings(supervisor, 2e-3, 12.0);
         settings.record_every = Some(100);
-        let robots = random_robots(37, &settings, 11); // not a multiple of any pack width
+        let robots = common::random_robots(37, &settings, 11); // not a multiple of any pack width
         let cancel = AtomicBool::new(false);
         let alone: Vec<_> = robots
             .iter()
@@ -62,7 +43,7 @@ fn first_switch_instant_converges_at_rk4_order() {
         let cancel = AtomicBool::new(false);
         let first = |dt: f64| -> Vec<Option<f64>> {
             let settings = common::settings(SupervisorKind::Theorem, dt, 8.0);
-            random_robots(48, &settings, 5)
+            common::random_robots(48, &settings, 5)
                 .iter()
                 .map(|r| {
                     run_robot(r, &settings, &cancel)
@@ -106,7 +87,7 @@ fn grid_switching_keeps_switches_on_the_step_grid() {
     let mut settings = common::settings(SupervisorKind::Dwell, 1e-3, 6.0);
     settings.switching = Switching::Grid;
     let cancel = AtomicBool::new(false);
-    let robots = random_robots(8, &settings, 3);
+    let robots = common::random_robots(8, &settings, 3);
     let mut n = 0;
     for r in &robots {
         for s in run_robot(r, &settings, &cancel).unwrap().switches {

@@ -74,6 +74,27 @@ impl Stream {
     }
 }
 
+/// n random robots (start, b, theta2, d and tau_d drawn from the stream of `seed`), the rest the
+/// defaults.
+pub fn random_robots(n: usize, settings: &Settings, seed: u64) -> Vec<Robot> {
+    let mut stream = Stream(seed);
+    let rows: Vec<Vec<(&str, f64)>> = (0..n)
+        .map(|_| {
+            vec![
+                ("x0", stream.uniform(-2.0, 2.0)),
+                ("y0", stream.uniform(-2.0, 2.0)),
+                ("theta0", stream.uniform(-3.1, 3.1)),
+                ("b", stream.uniform(0.5, 3.0)),
+                ("theta2", stream.uniform(0.6, 1.5)),
+                ("d", stream.uniform(0.0, 0.3)),
+                ("tau_d", stream.uniform(0.0, 1.0)),
+            ]
+        })
+        .collect();
+    let refs: Vec<&[(&str, f64)]> = rows.iter().map(Vec::as_slice).collect();
+    robots(&refs, settings).unwrap()
+}
+
 /// The fig4 preset's robot (python/passwmr/presets.py): m = 1, b = 106, k_v = 2e4
 /// (|lambda| = 141.4 rad/s), k_w = 400, b_w = 40, delta_o = 10, delta_m = 0.01, tau_d = 0.5.
 pub const FIG4: [(&str, f64); 11] = [
