@@ -16,7 +16,7 @@ from passwmr.sweep import spec
 
 def test_the_spec_parser_lists_the_cores_names():
     assert spec.CONTROLLERS == tuple(_core.CONTROLLERS) == ("switching", "polar")
-    assert spec.SUPERVISORS == tuple(_core.SUPERVISORS) == ("theorem", "dwell")
+    assert spec.SUPERVISORS == tuple(_core.SUPERVISORS) == ("theorem", "dwell", "strict")
 
 
 @pytest.mark.parametrize("supervisor", _core.SUPERVISORS)

@@ -50,7 +50,7 @@ def test_bad_value_names_column_robot_and_value(column, value, message):
         ("dt", 0.0, "dt = 0"),
         ("dt", math.nan, "dt = NaN"),
         ("t_end", -1.0, "t_end = -1"),
-        ("supervisor", "theorme", 'supervisor = "theorme": expected "theorem" or "dwell"'),
+        ("supervisor", "theorme", 'supervisor = "theorme": expected "theorem" or "dwell" or "strict"'),
         ("log_switches", -1, "log_switches = -1: must be >= 0"),
         ("record_every", 0, "record_every = 0: must be >= 1"),
         ("threads", 0, "threads = 0: must be >= 1"),

@@ -50,8 +50,9 @@ def simulate(
 
     `robots` is a DataFrame, or a mapping of column to a scalar or a 1-D array (scalars
     broadcast); see `passwmr.COLUMNS` and `passwmr.DEFAULTS`. A DataFrame's index is the index
-    of the summary. `supervisor` is "theorem" (conditions 1)-3) of Theorem 1 plus the dwell tau_d)
-    or "dwell" (condition 3) and the dwell, as in the paper's simulations). `threads=None` uses
+    of the summary. `supervisor` is "theorem" (conditions 1)-3) of Theorem 1 plus the dwell tau_d),
+    "dwell" (condition 3) and the dwell, as in the paper's simulations) or "strict" ("theorem" plus
+    condition 4): kappa_v + phi_v below phi_v at the last switch). `threads=None` uses
     every core; the results do not depend on it. `controller="polar"` runs the baseline (a polar
     posture law with an inner velocity loop) instead of the switching law.
     `world=SphereWorld(...)` adds circular obstacles: the navigation potential is then Rimon and

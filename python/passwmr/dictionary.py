@@ -27,7 +27,7 @@ _IDS = {
                   "and arm of one draw and replicate starts from the same state (paired comparisons)"),
     "arm": ("", "the arm, an index into the spec's (supervisor, decouple, controller) settings "
             "(teams: (graph, supervisor, decouple)); robots of one sample and replicate differ only in it"),
-    "supervisor": ("", '"theorem", "dwell", or "none" for the polar baseline'),
+    "supervisor": ("", '"theorem", "dwell", "strict", or "none" for the polar baseline'),
     "decouple": ("", "whether the control cancels the Coriolis terms (the decoupling term of (6))"),
     "controller": ("", '"switching" (the law (6)) or "polar" (the baseline)'),
     "graph": ("", '"chain" or "complete": the coupling of the team potentials'),

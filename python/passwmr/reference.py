@@ -287,10 +287,16 @@ def distance_to_m(x, y, theta_s, p):
     return np.abs(g(x, y)) / np.sqrt(dgx**2 + dgy**2)
 
 
-def supervise(dwelt, sigma, x, y, phi, kappa_v, p, rule):
-    """The switching logic of Theorem 1 ("theorem") or dwell time alone ("dwell"), on what the
-    supervisor sees (x, y, phi, kappa_v as measured; kappa_v and p["kappa_max"] with m_hat), with
-    `dwelt` whether the dwell has passed.
+# A located strict switch: 4) at kappa_v + phi_v = (1 - STRICT_BELOW) phi_v(t_last), so that RK4's state at
+# the instant meets the strict inequality despite the dense output's O(dt^4) error (the core's constant)
+STRICT_BELOW = 1e-6
+
+
+def supervise(dwelt, sigma, x, y, phi, kappa_v, p, rule, phi_last=np.inf):
+    """The switching logic of Theorem 1 ("theorem"), dwell time alone ("dwell"), or Theorem 1's
+    with condition 4) ("strict", docs/falsification.md), on what the supervisor sees (x, y, phi,
+    kappa_v as measured; kappa_v and p["kappa_max"] with m_hat), with `dwelt` whether the dwell has
+    passed and `phi_last` phi_v as seen at the last switch (inf before the first).
 
     Returns (switch, premise, dist_old) as arrays over robots; premise = conditions 1) and 2).
     """
@@ -298,7 +304,8 @@ def supervise(dwelt, sigma, x, y, phi, kappa_v, p, rule):
     c1 = kappa_v <= p["kappa_max"]  # 1) kappa_v <= 2 b^2 c_m^2 delta_o^2 / m (NaN: false)
     c2 = dist_old <= p["delta_m"]  # 2) inside the strip of M_sigma(t^-)
     c3 = (phi > p["delta_o"] ** 2) | (sigma != 1)  # 3) a) outside L, or b) inside and sigma != 1
-    switch = (c1 & c2 & c3 & dwelt) if rule == "theorem" else (c3 & dwelt)
+    c4 = (kappa_v + phi < phi_last) | (rule != "strict")  # 4) below phi_v at the last switch
+    switch = (c1 & c2 & c3 & c4 & dwelt) if rule != "dwell" else (c3 & dwelt)
     return switch, c1 & c2, dist_old
 
 
@@ -448,6 +455,7 @@ class _Batch:
         c_m = np.where(np.isnan(p["c_m"]), bound, p["c_m"])
         self.c_m = np.where(c_m > 0, c_m, np.nan)  # bound not > 0 (or NaN): "dwell" runs with NaN
         self.m_hat = estimate(p, "m")
+        self.m_hat_differs = bool((self.m_hat != p["m"]).any())
         self.kappa_max_true = _kappa_max(p, self.c_m, p["m"])  # 1) as Theorem 1 states it (premise)
         p["kappa_max"] = _kappa_max(p, self.c_m, self.m_hat)  # condition 1) as the supervisor runs it
         self.p, self.dt, self.rule, self.decouple = p, dt, supervisor, decouple
@@ -476,6 +484,7 @@ class _Batch:
         self.n_outside = np.zeros(n, np.int64)
         self.t_last = np.full(n, np.nan)
         self.last_phi_out = np.full(n, np.inf)
+        self.phi_last = np.full(n, np.inf)  # phi_v as the supervisor saw it at the last switch: 4)
         self.phi_decreasing = np.ones(n, bool)
         self.premise_all = np.ones(n, bool)
         self.ratio_min = np.full(n, np.inf)
@@ -586,9 +595,10 @@ class _Batch:
             self.error = tuple(np.where(self.instant, a, b) for a, b in zip(fresh, self.error, strict=True))
         seen = self.measured(self.state)  # y_k
         self.seen = seen
+        self.seen_phi = phi_v(seen[0], seen[1], p)
         dwelt = np.where(self.located, k * dt >= self.due, k - self.k_last >= p["n_d"])
-        switch, _, _ = supervise(dwelt, self.sigma, seen[0], seen[1], phi_v(seen[0], seen[1], p),
-                                 self.m_hat * seen[3] ** 2 / 2, p, self.rule)  # fmt: skip
+        switch, _, _ = supervise(dwelt, self.sigma, seen[0], seen[1], self.seen_phi,
+                                 self.m_hat * seen[3] ** 2 / 2, p, self.rule, self.phi_last)  # fmt: skip
         self.switching = switch & self.live & self.instant & (not self.polar)
         j = np.flatnonzero(self.switching & self.located)
         if j.size == 0:
@@ -597,15 +607,26 @@ class _Batch:
         tau, premise = self.onset(j, t0)
         split = tau < dt  # at tau = dt the switch is the grid's, at the step's end
         j, tau, premise = j[split], tau[split], premise[split]
+        if self.rule == "strict" and j.size:
+            # the strict rule's guarantees need its conditions on the state the switch takes (RK4's
+            # at the instant, not the dense output's); where rounding misses one, the switch is at t_k
+            x, y, _theta, v, _w = self.first_part(j, tau)
+            p_j = self.part(j)
+            kappa_seen = self.m_hat[j] * v**2 / 2
+            keep, premise, _ = supervise(True, self.sigma[j], x, y, phi_v(x, y, p_j), kappa_seen, p_j, self.rule,
+                                         self.phi_last[j])  # fmt: skip
+            if self.m_hat_differs:  # conditions 1)-2) as they truly held, with the true m
+                premise = (p_j["m"] * v**2 / 2 <= self.kappa_max_true[j]) & (
+                    distance_to_m(x, y, self.theta_sigma(j=j), p_j) <= p_j["delta_m"]
+                )
+            j, tau, premise = j[keep], tau[keep], premise[keep]
         if j.size == 0:
             return
         self.switching[j] = False
         self.split[j] = True
         old = self.theta_sigma(j=j)
         start = tuple(s[j] for s in self.prev)
-        # the first part with the old signal (none where the switch is at the step's start)
-        first, lost1, u1 = self.rk4(start, old, tau, j)
-        first = tuple(np.where(tau > 0, a, b) for a, b in zip(first, start, strict=True))
+        first, lost1, u1 = self.first_part(j, tau, lost=True)
         lost1, u1 = np.where(tau > 0, lost1, 0.0), tuple(np.where(tau > 0, u, 0.0) for u in u1)
         dissipated = self.prev_dissipated[j] + lost1
         effort = self.prev_effort[j] + (u1[0] * u1[0] + u1[1] * u1[1]) * tau
@@ -621,6 +642,14 @@ class _Batch:
             s[j] = a
         self.split_at = (j, t0 + tau, first, rest)
         self.stop(~self.diverged)
+
+    def first_part(self, j, tau, lost=False):
+        """The robots j's step up to tau with the old signal (none where the switch is at the step's
+        start): the state there, and with `lost` the dissipation and first-stage input too."""
+        start = tuple(s[j] for s in self.prev)
+        first, lost1, u1 = self.rk4(start, self.theta_sigma(j=j), tau, j)
+        first = tuple(np.where(tau > 0, a, b) for a, b in zip(first, start, strict=True))
+        return (first, lost1, u1) if lost else first
 
     def onset(self, j, t0):
         """The instant (from t0) inside the step at which the conditions of robots j came to hold: the
@@ -639,12 +668,18 @@ class _Batch:
             x, y, *_ = at(tau)
             return np.where(self.sigma[j] == 1, p["delta_o"] ** 2 - phi_v(x, y, p), -1.0)
 
+        def c4(tau):  # kappa_v + phi_v < phi_v(t_last)
+            x, y, _theta, v, _w = at(tau)
+            return self.m_hat[j] * v**2 / 2 + phi_v(x, y, p) - self.phi_last[j] * (1 - STRICT_BELOW)
+
         conditions = [c3, lambda tau: (self.due[j] - t0) - tau]  # 3) and the dwell
-        if self.rule == "theorem":
+        if self.rule != "dwell":
             conditions += [
                 lambda tau: self.m_hat[j] * at(tau)[3] ** 2 / 2 - p["kappa_max"],  # 1)
                 lambda tau: distance_to_m(*at(tau)[:2], theta_sigma, p) - p["delta_m"],
             ]  # 2)
+        if self.rule == "strict":
+            conditions.append(c4)
         tau = np.max([first_true(g, h) for g in conditions], axis=0)
         # conditions 1) and 2) as they truly held at the instant, on the dense output the supervisor saw
         x, y, _theta, v, _w = at(tau)
@@ -695,6 +730,8 @@ class _Batch:
         self.k_last[j] = k
         self.t_last[j] = t
         self.due[j] = t + p["tau_d"]
+        # what the supervisor saw: the measured state at t_k, the continuous one where located
+        self.phi_last[j] = np.where(self.located[j], phi, self.seen_phi[j])
         self.sigma[j] = new_sigma  # in effect from here on
         e_new = energy(state, self.theta_sigma(j=j), p)  # a new segment of the balance
         self.balance[j] = e_new + dissipated

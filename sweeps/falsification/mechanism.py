@@ -39,14 +39,15 @@ def offending_pair(switches: pd.DataFrame, level: float) -> tuple[int, int] | No
     return None
 
 
-def measure(robot: dict, dt: float = 1e-3, t_end: float = 5.0) -> dict | None:
-    r = passwmr.simulate(robot, dt=dt, t_end=t_end, log_switches=4096)
+def measure(robot: dict, dt: float = 1e-3, t_end: float = 5.0, switching: str = "event") -> dict | None:
+    r = passwmr.simulate(robot, dt=dt, t_end=t_end, log_switches=4096, switching=switching)
     s, w = r.summary.iloc[0], r.switches
     pair = offending_pair(w, robot["delta_o"] ** 2)
     if pair is None:
         return None
     i, j = w.loc[pair[0]], w.loc[pair[1]]
-    full = passwmr.simulate(robot, dt=dt, t_end=float(j["t"]) + dt / 2, log_switches=4096, record_every=1)
+    end = float(j["k"]) * dt + dt / 2  # the step holding t_j
+    full = passwmr.simulate(robot, dt=dt, t_end=end, log_switches=4096, record_every=1, switching=switching)
     tr = full.trajectory
     seg = tr[(tr["k"] >= i["k"]) & (tr["k"] <= j["k"])]
     b, m = robot["b"], robot["m"]
@@ -67,17 +68,17 @@ def measure(robot: dict, dt: float = 1e-3, t_end: float = 5.0) -> dict | None:
         "D": D, "path": float(step.sum()), "c_m_sqrt_phi_i": c_m * np.sqrt(float(i["phi"])),
         "lemma_premise": bool(kappa_i < 2 * b**2 * D**2 / m), "dissipated": dissipated,
         "lemma_bound": b * D * np.sqrt(2 * kappa_i / m), "lemma_holds": bool(dissipated > kappa_i),
-        "dissipated_trapezoid": trapezoid, "energy_drift": float(s["energy_drift"]),
+        "dissipated_trapezoid": trapezoid, "energy_drift": float(s["energy_drift"]), "switching": switching,
     }  # fmt: skip
 
 
-def figure(robot: dict, rows: pd.DataFrame, path: Path) -> None:
+def figure(robot: dict, rows: pd.DataFrame, path: Path, switching: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    r = passwmr.simulate(robot, dt=1e-3, t_end=1.2, log_switches=64, record_every=1)
+    r = passwmr.simulate(robot, dt=1e-3, t_end=1.2, log_switches=64, record_every=1, switching=switching)
     tr, w = r.trajectory, r.switches
     pair = offending_pair(w, robot["delta_o"] ** 2)
     i, j = w.loc[pair[0]], w.loc[pair[1]]
@@ -136,15 +137,17 @@ def main() -> None:
     rows = []
     for path in sorted(HERE.glob("rate-*-fails.parquet")):
         box = path.name.split("-fails")[0].removeprefix("rate-")
+        switching = "grid" if box.endswith("-grid") else "event"
         for _, row in pd.read_parquet(path).iterrows():
             robot = {k: float(row[k]) for k in passwmr.COLUMNS}
-            got = measure(robot, t_end=5.0)
+            got = measure(robot, t_end=5.0, switching=switching)
             if got is not None:
                 rows.append({"box": box, "simulation": int(row["simulation"]), **got})
-    rows.append({"box": "example", "simulation": -1, **measure(EXAMPLE)})
+    # the shrunk counterexample was found on the grid (with located switches its phi_v decreases)
+    rows.append({"box": "example", "simulation": -1, **measure(EXAMPLE, switching="grid")})
     table = pd.DataFrame(rows)
     table.to_csv(HERE / "mechanism.csv", index=False, float_format="%.6g")
-    figure(EXAMPLE, table, HERE / "mechanism.png")
+    figure(EXAMPLE, table, HERE / "mechanism.png", switching="grid")
     print(table[["box", "switch_i", "holds_13", "premise_i", "lemma_premise", "lemma_holds", "D",
                  "c_m_sqrt_phi_i", "kappa_i", "kappa_max", "dissipated", "dissipated_trapezoid",
                  "lemma_bound"]]

@@ -1,11 +1,17 @@
 """The falsification study (sweeps/falsification/README.md): random sampling's failure rate on each
-box, then the falsification rate and simulations to the first counterexample over 10 seeds at
-budgets 1,000 and 10,000, CMA-ES against random sampling of the same box.
+box under the theorem supervisor and, on the same robots, what the strict supervisor costs; then the
+falsification rate and simulations to the first counterexample over 10 seeds at budgets 1,000 and
+10,000 against random sampling of the same box; and the strict supervisor's audit by the search at
+10x the budget.
 
-    python sweeps/falsification/study.py rate  BOX [--robots 100000]   # -> rate-BOX.json
-    python sweeps/falsification/study.py table BOX [--seeds 10]        # -> table-BOX.parquet
-    python sweeps/falsification/study.py report                        # the README's table, as text
-    python sweeps/falsification/study.py figure                        # -> convergence.png, landscape.png
+A box is a spec of this folder (box-a, box-b), run with its located switches (switching = "event",
+the default) or, with the suffix "-grid", on the step grid (the sampled-data supervisor):
+
+    python sweeps/falsification/study.py sample BOX [--robots 100000]   # -> rate-BOX.json, cost-BOX.json
+    python sweeps/falsification/study.py table  BOX [--seeds 10] [--methods M ...]  # -> table-BOX.parquet
+    python sweeps/falsification/study.py audit  BOX [--seeds 10]        # -> audit-BOX.parquet
+    python sweeps/falsification/study.py report                         # the README's tables, as text
+    python sweeps/falsification/study.py figure                         # -> convergence.png, landscape.png
 """
 
 from __future__ import annotations
@@ -16,47 +22,119 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import tomllib
 
 from passwmr.falsify import CLAIMS, falsify
 
 HERE = Path(__file__).parent
 BUDGETS = (1000, 10000)
-METHODS = ("cma-es", "random")
+METHODS = (
+    "lines",
+    "cma-es",
+    "random",
+)  # the search (the default method first), its predecessor, the baseline
+AUDIT_BUDGET = 10 * BUDGETS[0]
 
 
-def rate(box: str, robots: int, claim: str) -> dict:
-    r = falsify(HERE / f"{box}.toml", claim=claim, budget=robots, seed=0, method="random", all=True,
-                shrink_first=False)  # fmt: skip
-    s = r.search
-    counted = s["hypothesis_ok"] & (s["status"] == "ok")
-    out = {
+def spec(box: str, supervisor: str = "theorem") -> dict:
+    """The spec of BOX ("box-a", "box-b-grid", ...) with the supervisor given."""
+    name, grid = box.removesuffix("-grid"), box.endswith("-grid")
+    d = tomllib.loads((HERE / f"{name}.toml").read_text())
+    d["sweep"]["switching"] = "grid" if grid else "event"
+    d["sweep"]["supervisor"] = supervisor
+    return d
+
+
+def _counted(s: pd.DataFrame) -> pd.Series:
+    return s["hypothesis_ok"] & (s["status"] == "ok")
+
+
+def _fails(s: pd.DataFrame, claim: str) -> pd.Series:
+    return _counted(s) & s[f"fails_{claim}"].fillna(False).astype(bool)
+
+
+def sample(box: str, robots: int, claim: str) -> dict:
+    """Random sampling's failure rate under "theorem" and, on the same robots, "strict"'s."""
+    runs = {}
+    for supervisor in ("theorem", "strict"):
+        r = falsify(spec(box, supervisor), claim=claim, budget=robots, seed=0, method="random", all=True,
+                    shrink_first=False)  # fmt: skip
+        runs[supervisor] = r
+    s = runs["theorem"].search
+    counted = _counted(s)
+    rate = {
         "box": box, "robots": len(s), "counted": int(counted.sum()),
         "status": {k: int(v) for k, v in s["status"].value_counts().items()},
-        "seconds": round(r.seconds, 1),
-        "fails": {c: int((counted & s[f"fails_{c}"].fillna(False).astype(bool)).sum()) for c in CLAIMS},
+        "seconds": round(runs["theorem"].seconds, 1),
+        "fails": {c: int(_fails(s, c).sum()) for c in CLAIMS},
     }  # fmt: skip
-    s.loc[counted & s[f"fails_{claim}"].fillna(False).astype(bool)].to_parquet(
-        HERE / f"rate-{box}-fails.parquet"
-    )
-    (HERE / f"rate-{box}.json").write_text(json.dumps(out, indent=1) + "\n")
-    return out
+    s.loc[_fails(s, claim)].to_parquet(HERE / f"rate-{box}-fails.parquet")
+    (HERE / f"rate-{box}.json").write_text(json.dumps(rate, indent=1) + "\n")
+    cost = {"box": box, "robots": len(s)}
+    for supervisor, r in runs.items():
+        t = r.search
+        c = _counted(t)
+        settled = c & (t["margin_entered"] >= 0)
+        cost[supervisor] = {
+            "counted": int(c.sum()), "settled": int(settled.sum()),
+            "median_t_enter": float(np.median(t.loc[settled, "t_enter"])),
+            "mean_n_switch": float(t.loc[c, "n_switch"].mean()),
+            "median_n_switch": float(t.loc[c, "n_switch"].median()),
+            "fails": {k: int(_fails(t, k).sum()) for k in CLAIMS},
+            "seconds": round(r.seconds, 1),
+        }  # fmt: skip
+    (HERE / f"cost-{box}.json").write_text(json.dumps(cost, indent=1) + "\n")
+    return {"rate": rate, "cost": cost}
 
 
-def table(box: str, seeds: int, claim: str) -> pd.DataFrame:
+def _best(r) -> np.ndarray:
+    return r.search.groupby("simulation")["objective"].min().cummin().to_numpy()
+
+
+def table(box: str, seeds: int, claim: str, methods=METHODS) -> pd.DataFrame:
+    """The searches of `methods` over the seeds; a stored table keeps its rows of other methods."""
     rows = []
-    for method in METHODS:
-        for budget in BUDGETS if method == "cma-es" else BUDGETS[-1:]:
+    for method in methods:
+        for budget in BUDGETS if method != "random" else BUDGETS[-1:]:
             for seed in range(seeds):
-                r = falsify(HERE / f"{box}.toml", claim=claim, budget=budget, seed=seed, method=method,
-                            shrink_first=False)  # fmt: skip
-                best = r.search.groupby("simulation")["objective"].min().cummin()
-                rows.append({"box": box, "method": method, "budget": budget, "seed": seed, "first": r.first,
-                             "simulations": r.simulations, "seconds": r.seconds,
-                             "best": best.to_numpy()})  # fmt: skip
+                r = falsify(
+                    spec(box), claim=claim, budget=budget, seed=seed, method=method, shrink_first=False
+                )
+                rows.append({"box": box, "method": method, "budget": budget, "seed": seed,
+                             "first": r.first, "simulations": r.simulations, "seconds": r.seconds,
+                             "best": _best(r)})  # fmt: skip
                 print(box, method, budget, seed, r.first, f"{r.seconds:.1f} s", flush=True)
     frame = pd.DataFrame(rows)
-    frame.to_parquet(HERE / f"table-{box}.parquet")
+    path = HERE / f"table-{box}.parquet"
+    if path.exists():
+        kept = pd.read_parquet(path)
+        frame = pd.concat([kept[~kept["method"].isin(methods)], frame], ignore_index=True)
+    frame.to_parquet(path)
     return frame
+
+
+def audit(box: str, seeds: int) -> pd.DataFrame:
+    """The search against "strict", every claim it guarantees, at 10x the budget, to the end."""
+    rows = []
+    for claim in ("phi_decreasing", "at_most_one_inside"):
+        for seed in range(seeds):
+            r = falsify(spec(box, "strict"), claim=claim, budget=AUDIT_BUDGET, seed=seed, method=METHODS[0],
+                        all=True, shrink_first=False)  # fmt: skip
+            s = r.search
+            least = s[CLAIMS[claim]].where(_counted(s)).min()
+            rows.append({"box": box, "claim": claim, "seed": seed, "simulations": r.simulations,
+                         "counterexamples": len(r.counterexamples), "least_margin": float(least),
+                         "seconds": r.seconds})  # fmt: skip
+            print(box, claim, seed, len(r.counterexamples), f"{least:.3g}", f"{r.seconds:.1f} s", flush=True)
+    frame = pd.DataFrame(rows)
+    frame.to_parquet(HERE / f"audit-{box}.parquet")
+    return frame
+
+
+def _rate_text(box: str) -> str:
+    info = json.loads((HERE / f"rate-{box}.json").read_text())
+    fails = info["fails"]["phi_decreasing"]
+    return f"{fails} / {info['counted']:,} = {fails / info['counted']:.1e}"
 
 
 def report() -> str:
@@ -65,16 +143,11 @@ def report() -> str:
     for path in sorted(HERE.glob("table-*.parquet")):
         t = pd.read_parquet(path)
         box = t["box"].iloc[0]
-        info = json.loads((HERE / f"rate-{box}.json").read_text())
-        fails = info["fails"]["phi_decreasing"]
-        rate_text = f"{fails} / {info['counted']:,} = {fails / info['counted']:.1e}"
-        for method in METHODS:
+        for method in (m for m in METHODS if m in set(t["method"])):
             for budget in BUDGETS:
-                sub = (
-                    t[t["method"] == method]
-                    if method == "random"
-                    else t[(t["method"] == method) & (t["budget"] == budget)]
-                )
+                sub = t[
+                    (t["method"] == method) & (t["budget"] == (budget if method != "random" else BUDGETS[-1]))
+                ]
                 # random: the first `budget` points of a 10,000 run are the run of that budget
                 first = sub["first"].where(sub["first"] <= budget)
                 found = int(first.notna().sum())
@@ -82,7 +155,31 @@ def report() -> str:
                 med = np.median(first.fillna(np.inf).to_numpy(float))
                 shown = f"{med:,.0f}" if np.isfinite(med) else f"> {budget:,}"
                 lines.append(
-                    f"| {box} | {rate_text} | {method} | {budget:,} | {found} / {len(sub)} | {shown} |"
+                    f"| {box} | {_rate_text(box)} | {method} | {budget:,} | {found} / {len(sub)} | {shown} |"
+                )
+    lines += ["", "| box | supervisor | counted | in L at t_end | median t_enter [s] | mean switches |"
+              " phi_v not decreasing | more than one switch inside L |",
+              "|---|---|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+    for path in sorted(HERE.glob("cost-*.json")):
+        cost = json.loads(path.read_text())
+        for supervisor in ("theorem", "strict"):
+            c = cost[supervisor]
+            share = c["settled"] / c["counted"]
+            lines.append(
+                f"| {cost['box']} | {supervisor} | {c['counted']:,} | {c['settled']:,} ({share:.1%}) |"
+                f" {c['median_t_enter']:.3f} | {c['mean_n_switch']:.2f} | {c['fails']['phi_decreasing']} |"
+                f" {c['fails']['at_most_one_inside']} |"
+            )
+    audits = sorted(HERE.glob("audit-*.parquet"))
+    if audits:
+        lines += ["", "| box | claim | seeds | simulations each | counterexamples | least margin seen |",
+                  "|---|---|---:|---:|---:|---:|"]  # fmt: skip
+        for path in audits:
+            a = pd.read_parquet(path)
+            for claim, g in a.groupby("claim", sort=False):
+                lines.append(
+                    f"| {g['box'].iloc[0]} | {claim} | {len(g)} | {int(g['simulations'].max()):,} |"
+                    f" {int(g['counterexamples'].sum())} | {g['least_margin'].min():.3g} |"
                 )
     return "\n".join(lines)
 
@@ -95,13 +192,14 @@ def figure() -> None:
 
     tables = [pd.read_parquet(p) for p in sorted(HERE.glob("table-*.parquet"))]
     fig, axes = plt.subplots(1, len(tables), figsize=(5.5 * len(tables), 4.2), squeeze=False)
+    colors = {"lines": "tab:blue", "cma-es": "tab:orange", "random": "tab:gray"}
     for ax, t in zip(axes[0], tables, strict=True):
-        for method, color in (("cma-es", "tab:blue"), ("random", "tab:gray")):
+        for method, color in colors.items():
             runs = t[(t["method"] == method) & (t["budget"] == BUDGETS[-1])]
             for _, run in runs.iterrows():
                 best = np.asarray(run["best"], dtype=float)
                 ax.plot(np.arange(1, len(best) + 1), best, color=color, lw=0.8, alpha=0.6)
-            ax.plot([], [], color=color, label=f"{method} (10 seeds)")
+            ax.plot([], [], color=color, label=f"{method} ({len(runs)} seeds)")
         ax.axhline(0, color="k", lw=0.8)
         ax.set_xscale("log"), ax.set_ylim(-0.1, 0.6)
         ax.set_xlabel("robot simulations"), ax.set_ylabel("best objective so far (tanh of the margin)")
@@ -121,29 +219,35 @@ def figure() -> None:
         axes, (("b", 20, 35), ("theta0", -0.3, 0.7), ("k_w", 500, 2000)), strict=True
     ):
         values = np.linspace(lo, hi, 301)
-        r = passwmr.simulate({**EXAMPLE, name: values}, dt=1e-3, t_end=3.0, log_switches=4096)
-        m = margins(r.summary.reset_index(drop=True), r.switches)["margin_phi_decreasing"].to_numpy()
-        ax.plot(values, m, lw=0.9)
+        for switching, style in (("event", "-"), ("grid", ":")):
+            r = passwmr.simulate({**EXAMPLE, name: values}, dt=1e-3, t_end=3.0, log_switches=4096,
+                                 switching=switching)  # fmt: skip
+            m = margins(r.summary.reset_index(drop=True), r.switches)["margin_phi_decreasing"].to_numpy()
+            ax.plot(values, m, lw=0.9, ls=style, label=f"switching = {switching!r}")
         ax.axhline(0, color="k", lw=0.8)
         ax.axvline(EXAMPLE[name], color="tab:red", lw=0.8, ls=":")
         ax.set_xlabel(name), ax.set_ylabel("margin_phi_decreasing")
-    fig.suptitle("box B's shrunk counterexample (dotted), one column varied: the margin falls to a cliff")
+        ax.legend(fontsize=7)
+    fig.suptitle("box B's shrunk grid counterexample (dotted red), one column varied: a sawtooth")
     fig.tight_layout()
     fig.savefig(HERE / "landscape.png", dpi=110)
 
 
 if __name__ == "__main__":
     p = argparse.ArgumentParser()
-    p.add_argument("what", choices=["rate", "table", "report", "figure"])
+    p.add_argument("what", choices=["sample", "table", "audit", "report", "figure"])
     p.add_argument("box", nargs="?")
     p.add_argument("--robots", type=int, default=100_000)
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--claim", default="phi_decreasing")
+    p.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     a = p.parse_args()
-    if a.what == "rate":
-        print(rate(a.box, a.robots, a.claim))
+    if a.what == "sample":
+        print(sample(a.box, a.robots, a.claim))
     elif a.what == "table":
-        table(a.box, a.seeds, a.claim)
+        table(a.box, a.seeds, a.claim, tuple(a.methods))
+    elif a.what == "audit":
+        audit(a.box, a.seeds)
     elif a.what == "report":
         print(report())
     else:

@@ -6,9 +6,9 @@
     result.search                            # every robot evaluated, with its margins
 
 The modules: box.py (the spec's sampled columns as a unit cube), margins.py (a signed margin per
-claim, docs/semantics.md "Margins"), evaluate.py (a batch through the core), search.py (CMA-ES with
-restarts, and random sampling), shrink.py (a simpler counterexample), run.py (the loop and the
-files). docs/falsification.md is the guide.
+claim, docs/semantics.md "Margins"), evaluate.py (a batch through the core), lines.py (line searches
+to the foot of the margin's cliffs), search.py (CMA-ES with restarts, and random sampling), shrink.py
+(a simpler counterexample), run.py (the loop and the files). docs/falsification.md is the guide.
 """
 
 from __future__ import annotations

@@ -16,12 +16,14 @@ from .._simulate import integer
 from ..errors import InvalidInputError
 from ..sweep.spec import Spec, parse, parse_file
 from .box import Box, box
+from .crossentropy import cross_entropy
 from .evaluate import evaluate, evaluate_columns
+from .lines import line_search
 from .margins import CLAIMS
 from .search import cma_es, random_search
 from .shrink import shrink
 
-METHODS = ("cma-es", "random")
+METHODS = ("cma-es", "random", "lines", "cross-entropy")
 
 
 @dataclass
@@ -171,7 +173,14 @@ def falsify(
     screen = budget // 4 if screen is None else integer("screen", screen, 0, budget)
     if popsize is not None:
         popsize = integer("popsize", popsize, 2, 10**6)
-    search = cma_es(b.dim, rng, popsize, screen) if method == "cma-es" else random_search(b.dim, rng)
+    if method == "cross-entropy":
+        search = cross_entropy(b.dim, rng, screen)
+    elif method == "lines":
+        search = line_search(b.dim, rng, screen, then=lambda: cma_es(b.dim, rng, popsize, 0))
+    elif method == "cma-es":
+        search = cma_es(b.dim, rng, popsize, screen)
+    else:
+        search = random_search(b.dim, rng)
     frames, found, first, used, restarts = [], [], None, 0, 0
     for points, restart, tell in search:
         take = min(len(points), budget - used)

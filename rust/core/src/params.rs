@@ -457,7 +457,7 @@ fn resolve_c_m(robot: usize, at: impl Fn(usize) -> f64, settings: &Settings) -> 
     if settings.world.is_some() {
         return match kind {
             SupervisorKind::Dwell => Ok(f64::NAN),
-            SupervisorKind::Theorem => Err(Error::InvalidValue {
+            SupervisorKind::Theorem | SupervisorKind::Strict => Err(Error::InvalidValue {
                 field: "c_m",
                 robot,
                 value: given,
@@ -477,7 +477,7 @@ fn resolve_c_m(robot: usize, at: impl Fn(usize) -> f64, settings: &Settings) -> 
     match (bound > 0.0, kind) {
         (true, _) => Ok(bound),
         (false, SupervisorKind::Dwell) => Ok(f64::NAN),
-        (false, SupervisorKind::Theorem) => Err(Error::InvalidValue {
+        (false, SupervisorKind::Theorem | SupervisorKind::Strict) => Err(Error::InvalidValue {
             field: "c_m",
             robot,
             value: given,

@@ -23,7 +23,7 @@ use crate::real::{Lanes, Real, sin_cos};
 use crate::sensor::PackSensor;
 use crate::sphere_world::SphereWorld;
 use crate::subnormal::flush_subnormals;
-use crate::supervisor::{Decision, PackSupervisor, SupervisorKind};
+use crate::supervisor::{Decision, PackSupervisor, STRICT_BELOW, SupervisorKind};
 
 pub use crate::balance::ENERGY_TOLERANCE;
 
@@ -221,6 +221,8 @@ struct Signal<const L: usize> {
     due: [f64; L],
     n_d: [u64; L],
     tau_d: [f64; L],
+    /// phi_v as the supervisor saw it at the last switch (+inf before the first): condition 4).
+    phi_last: [f64; L],
     located: [bool; L],
     dt: f64,
     /// Per lane, theta_1 and theta_2 and their normals, indexed by sigma - 1.
@@ -247,6 +249,7 @@ impl<const L: usize> Signal<L> {
             due: tau_d,
             n_d,
             tau_d,
+            phi_last: [f64::INFINITY; L],
             located,
             dt,
             theta,
@@ -413,7 +416,8 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
         let sigma = step.signal.sigma[i];
         // lane i only: copying the tuple of lanes out would cost a copy per lane (measured)
         let (phi, kappa, dist) = (m.seen.0.0[i], m.seen.1.0[i], m.seen.2.0[i]);
-        let decision = sv.decide_dwelt(k >= step.signal.k_due[i], sigma, phi, kappa, dist);
+        let dwelt = k >= step.signal.k_due[i];
+        let decision = sv.decide_dwelt(dwelt, sigma, phi, kappa, dist, step.signal.phi_last[i]);
         Look {
             finite: s
                 .iter()
@@ -525,6 +529,7 @@ impl<const L: usize> Step<L> {
         let (phi, kappa_v, dist) = (m.phi.0[i], m.kappa_v.0[i], m.dist.0[i]);
         let signal = &mut self.signal;
         signal.flip(i, k, t);
+        signal.phi_last[i] = m.seen.0.0[i];
         let energy = self.balance.energy(s, m.kappa_v, m.phi, signal.theta_sigma);
         self.balance.rebase(i, energy.0[i]);
         let normal = signal.normals[i][usize::from(signal.sigma[i] - 1)];
@@ -635,10 +640,15 @@ impl<const L: usize> Step<L> {
             };
             let due = self.signal.due[i];
             let dwell = |h: f64| (due - t_prev) - h;
-            let onset_at = if pack.supervisor.kind == SupervisorKind::Theorem {
-                onset(&[&c1, &c2, &c3, &dwell], dt)
-            } else {
-                onset(&[&c3, &dwell], dt)
+            let phi_last = self.signal.phi_last[i];
+            let c4 = |h: f64| {
+                let z = p.at(h);
+                robot.estimate.kappa_v(z[V]) + phi_at(z) - phi_last * (1.0 - STRICT_BELOW)
+            };
+            let onset_at = match pack.supervisor.kind {
+                SupervisorKind::Theorem => onset(&[&c1, &c2, &c3, &dwell], dt),
+                SupervisorKind::Strict => onset(&[&c1, &c2, &c3, &dwell, &c4], dt),
+                SupervisorKind::Dwell => onset(&[&c3, &dwell], dt),
             };
             if onset_at < dt {
                 split[i] = true;
@@ -660,6 +670,29 @@ impl<const L: usize> Step<L> {
         let star = State::from_fn(|j, _| Lanes::select(moved, star[j], start.s[j]));
         let f_old = drive.eval_with(&star, star[THETA].sin_cos());
         let m_star = pack.measures(&star, &drive.error, self.signal.normal);
+        if pack.supervisor.kind == SupervisorKind::Strict {
+            // the strict rule's guarantees need its conditions on the state the switch takes
+            // (RK4's at t*, which differs from the dense output's by O(dt^4)); where rounding
+            // misses one, the switch is at t_k, where they held
+            for i in 0..pack.n {
+                if !split[i] {
+                    continue;
+                }
+                let (phi, kappa, dist) =
+                    (m_star.seen.0.0[i], m_star.seen.1.0[i], m_star.seen.2.0[i]);
+                let sigma = self.signal.sigma[i];
+                let again = pack.supervisor.lane(i).decide_dwelt(
+                    true,
+                    sigma,
+                    phi,
+                    kappa,
+                    dist,
+                    self.signal.phi_last[i],
+                );
+                premise_at[i] = pack.premise(i, &m_star, again);
+                split[i] = again.switch;
+            }
+        }
         let dissipated_star = start.dissipated + lost1;
         for i in (0..pack.n).filter(|&i| split[i]) {
             let t_star = t_prev + tau[i];

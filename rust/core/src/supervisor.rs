@@ -1,5 +1,6 @@
-//! The switching supervisor: conditions 1)-3) of Theorem 1, or the dwell-time practice of the
-//! paper's simulations (Sec. IV), deciding after each step whether sigma flips.
+//! The switching supervisor: conditions 1)-3) of Theorem 1, the dwell-time practice of the
+//! paper's simulations (Sec. IV), or the strict rule that adds condition 4)
+//! (docs/falsification.md), deciding after each step whether sigma flips.
 
 /// Which switching rule runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -8,17 +9,30 @@ pub enum SupervisorKind {
     Theorem,
     /// Condition 3) and the dwell only.
     Dwell,
+    /// Conditions 1)-3), the dwell and 4): kappa_v + phi_v < phi_v(t_last), which makes phi_v
+    /// strictly decrease from switch to switch without Lemma 1 (docs/falsification.md).
+    Strict,
 }
 
 impl SupervisorKind {
     /// Every rule, in the order their names are listed (exported to Python once, by the binding).
-    pub const ALL: [SupervisorKind; 2] = [SupervisorKind::Theorem, SupervisorKind::Dwell];
+    pub const ALL: [SupervisorKind; 3] = [
+        SupervisorKind::Theorem,
+        SupervisorKind::Dwell,
+        SupervisorKind::Strict,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
             SupervisorKind::Theorem => "theorem",
             SupervisorKind::Dwell => "dwell",
+            SupervisorKind::Strict => "strict",
         }
+    }
+
+    /// Whether conditions 1)-2) gate the switch (and so c_m is needed).
+    pub fn premised(self) -> bool {
+        self != SupervisorKind::Dwell
     }
 
     pub fn parse(name: &str) -> Option<Self> {
@@ -30,6 +44,13 @@ impl SupervisorKind {
         Self::ALL.map(Self::name).to_vec()
     }
 }
+
+/// Where the strict rule's switch is located inside a step, condition 4) is located at
+/// kappa_v + phi_v = (1 - STRICT_BELOW) phi_v(t_last), not at equality: the dense output on which
+/// instants are located differs from RK4's state there by O(dt^4) (phi_v by up to 1e-8 of
+/// delta_o^2 measured in the falsification boxes), and 4) is strict, so at equality the switch's
+/// own state would miss it about half the time (docs/falsification.md).
+pub const STRICT_BELOW: f64 = 1e-6;
 
 /// The per-robot constants of the switching rule.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,6 +75,7 @@ pub struct Decision {
 
 impl Supervisor {
     /// `steps_since` = k - k_last; `dist_old` = dist((x, y), M_sigma) for the current sigma.
+    /// Teams keep no phi_v(t_last): the strict rule is not theirs (the binding refuses it).
     #[inline(always)]
     pub fn decide(
         &self,
@@ -63,11 +85,13 @@ impl Supervisor {
         kappa_v: f64,
         dist_old: f64,
     ) -> Decision {
-        self.decide_dwelt(steps_since >= self.n_d, sigma, phi_v, kappa_v, dist_old)
+        let dwelt = steps_since >= self.n_d;
+        self.decide_dwelt(dwelt, sigma, phi_v, kappa_v, dist_old, f64::INFINITY)
     }
 
     /// [`Supervisor::decide`] with `dwelt` = whether the dwell has passed (a run that locates its
-    /// switches counts the dwell in time, not in steps).
+    /// switches counts the dwell in time, not in steps) and `phi_last` = phi_v as seen at the last
+    /// switch (+inf before the first), for condition 4).
     #[inline(always)]
     pub fn decide_dwelt(
         &self,
@@ -76,14 +100,16 @@ impl Supervisor {
         phi_v: f64,
         kappa_v: f64,
         dist_old: f64,
+        phi_last: f64,
     ) -> Decision {
         let slow = kappa_v <= self.kappa_max; // 1)
         let near = dist_old <= self.delta_m; // 2)
         let needed = (phi_v > self.level) | (sigma != 1); // 3a) or 3b)
+        let descends = (kappa_v + phi_v < phi_last) | (self.kind != SupervisorKind::Strict); // 4)
         let premise = slow & near;
         // `&` and `|`, not `&&` and `||`: no branch, so a pack's lanes decide in SIMD
-        let theorem = self.kind == SupervisorKind::Theorem;
-        let switch = (premise | !theorem) & needed & dwelt;
+        let premised = self.kind.premised();
+        let switch = ((premise & descends) | !premised) & needed & dwelt;
         Decision { switch, premise }
     }
 }
@@ -120,5 +146,47 @@ impl<const L: usize> PackSupervisor<L> {
             delta_m: self.delta_m[i],
             n_d: self.n_d[i],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn supervisor(kind: SupervisorKind) -> Supervisor {
+        Supervisor {
+            kind,
+            kappa_max: 10.0,
+            level: 100.0,
+            delta_m: 0.01,
+            n_d: 0,
+        }
+    }
+
+    /// Condition 4) of the strict rule: with 1)-3) holding, it switches only where
+    /// kappa_v + phi_v is below phi_v at the last switch (strictly), and as Theorem 1's rule
+    /// before the first switch; the theorem rule ignores phi_v(t_last).
+    #[test]
+    fn the_strict_rule_switches_only_below_phi_v_at_the_last_switch() {
+        let (phi, kappa, dist) = (150.0, 5.0, 0.001);
+        let strict = supervisor(SupervisorKind::Strict);
+        let theorem = supervisor(SupervisorKind::Theorem);
+        let decide =
+            |s: Supervisor, last: f64| s.decide_dwelt(true, 2, phi, kappa, dist, last).switch;
+        assert!(decide(strict, f64::INFINITY));
+        assert!(decide(strict, 155.0 + 1e-9));
+        assert!(
+            !decide(strict, 155.0),
+            "4) is strict: kappa_v + phi_v = phi_v(t_last)"
+        );
+        assert!(!decide(strict, 152.0));
+        assert!(decide(theorem, 152.0));
+        // 1) still gates it
+        let fast = strict.decide_dwelt(true, 2, phi, 11.0, dist, f64::INFINITY);
+        assert!(!fast.switch && !fast.premise);
+        assert_eq!(
+            SupervisorKind::parse("strict"),
+            Some(SupervisorKind::Strict)
+        );
     }
 }

@@ -29,7 +29,11 @@ fn random_robots(n: usize, settings: &Settings, seed: u64) -> Vec<Robot> {
 
 #[test]
 fn located_switches_do_not_depend_on_pack_mates_threads_or_kernel() {
-    for supervisor in [SupervisorKind::Theorem, SupervisorKind::Dwell] {
+    for supervisor in [
+        SupervisorKind::Theorem,
+        SupervisorKind::Dwell,
+        SupervisorKind::Strict,
+    ] {
         let mut settings = common::settings(supervisor, 2e-3, 12.0);
         settings.record_every = Some(100);
         let robots = random_robots(37, &settings, 11); // not a multiple of any pack width

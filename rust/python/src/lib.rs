@@ -44,7 +44,7 @@ fn positive(name: &'static str, value: Option<i64>) -> Result<Option<usize>, Err
 }
 
 /// `"a" or "b"`: the names a setting accepts, as its error lists them.
-fn one_of(names: &[&str]) -> String {
+pub(crate) fn one_of(names: &[&str]) -> String {
     let quoted: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
     quoted.join(" or ")
 }

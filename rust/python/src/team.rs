@@ -11,9 +11,11 @@ use pyo3::types::PyDict;
 
 use crate::errors::{refused, to_pyerr};
 use crate::interrupt::detach_interruptible;
-use crate::parse_settings;
+use crate::{one_of, parse_settings};
 
 const STATE: [&str; 5] = ["x", "y", "theta", "v", "w"];
+/// The supervisors a team runs (the core's team run has no condition 4)).
+const TEAM_SUPERVISORS: [&str; 2] = ["theorem", "dwell"];
 
 /// Gather one field of every item into a numpy array (a move into numpy, no copy).
 macro_rules! column {
@@ -66,6 +68,15 @@ fn prepare(
         .iter()
         .map(|a| a.as_slice().map_err(PyErr::from))
         .collect::<PyResult<Vec<&[f64]>>>()?;
+    // "strict"'s condition 4) needs phi_v at the last switch, which the team run does not keep
+    if !TEAM_SUPERVISORS.contains(&supervisor) {
+        let refused = Error::InvalidSetting {
+            name: "supervisor",
+            value: format!("{supervisor:?}"),
+            reason: format!("expected {}", one_of(&TEAM_SUPERVISORS)),
+        };
+        return Err(to_pyerr(py, refused));
+    }
     let checked = parse_settings(
         dt,
         t_end,

@@ -279,7 +279,7 @@ fn build_team<'a>(
         match (bound > 0.0, kind) {
             (true, _) => bound,
             (false, SupervisorKind::Dwell) => f64::NAN,
-            (false, SupervisorKind::Theorem) => {
+            (false, SupervisorKind::Theorem | SupervisorKind::Strict) => {
                 return Err(Error::InvalidValue {
                     field: "c_m",
                     robot: first,
