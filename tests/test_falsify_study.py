@@ -24,7 +24,7 @@ def test_the_readme_table_is_the_report_of_the_stored_searches():
 
 
 def test_the_readme_rates_are_the_stored_samples():
-    for box in ("box-a", "box-b"):
+    for box in ("box-a", "box-b", "box-a-grid", "box-b-grid"):
         info = json.loads((STUDY / f"rate-{box}.json").read_text())
         fails = info["fails"]["phi_decreasing"]
         row = (

@@ -53,24 +53,16 @@ def _fails(s: pd.DataFrame, claim: str) -> pd.Series:
     return _counted(s) & s[f"fails_{claim}"].fillna(False).astype(bool)
 
 
-def sample(box: str, robots: int, claim: str) -> dict:
-    """Random sampling's failure rate under "theorem" and, on the same robots, "strict"'s."""
+def sample(box: str, robots: int, claim: str, supervisors=("theorem", "strict")) -> dict:
+    """Random sampling's failure rate under "theorem" and, on the same robots, "strict"'s; with
+    `supervisors` one of them, the stored record of the other is kept."""
     runs = {}
-    for supervisor in ("theorem", "strict"):
+    for supervisor in supervisors:
         r = falsify(spec(box, supervisor), claim=claim, budget=robots, seed=0, method="random", all=True,
                     shrink_first=False)  # fmt: skip
         runs[supervisor] = r
-    s = runs["theorem"].search
-    counted = _counted(s)
-    rate = {
-        "box": box, "robots": len(s), "counted": int(counted.sum()),
-        "status": {k: int(v) for k, v in s["status"].value_counts().items()},
-        "seconds": round(runs["theorem"].seconds, 1),
-        "fails": {c: int(_fails(s, c).sum()) for c in CLAIMS},
-    }  # fmt: skip
-    s.loc[_fails(s, claim)].to_parquet(HERE / f"rate-{box}-fails.parquet")
-    (HERE / f"rate-{box}.json").write_text(json.dumps(rate, indent=1) + "\n")
-    cost = {"box": box, "robots": len(s)}
+    cost_path = HERE / f"cost-{box}.json"
+    cost = json.loads(cost_path.read_text()) if cost_path.exists() else {"box": box, "robots": robots}
     for supervisor, r in runs.items():
         t = r.search
         c = _counted(t)
@@ -83,7 +75,19 @@ def sample(box: str, robots: int, claim: str) -> dict:
             "fails": {k: int(_fails(t, k).sum()) for k in CLAIMS},
             "seconds": round(r.seconds, 1),
         }  # fmt: skip
-    (HERE / f"cost-{box}.json").write_text(json.dumps(cost, indent=1) + "\n")
+    cost_path.write_text(json.dumps(cost, indent=1) + "\n")
+    if "theorem" not in runs:
+        return {"cost": cost}
+    s = runs["theorem"].search
+    counted = _counted(s)
+    rate = {
+        "box": box, "robots": len(s), "counted": int(counted.sum()),
+        "status": {k: int(v) for k, v in s["status"].value_counts().items()},
+        "seconds": round(runs["theorem"].seconds, 1),
+        "fails": {c: int(_fails(s, c).sum()) for c in CLAIMS},
+    }  # fmt: skip
+    s.loc[_fails(s, claim)].to_parquet(HERE / f"rate-{box}-fails.parquet")
+    (HERE / f"rate-{box}.json").write_text(json.dumps(rate, indent=1) + "\n")
     return {"rate": rate, "cost": cost}
 
 
@@ -138,8 +142,19 @@ def _rate_text(box: str) -> str:
 
 
 def report() -> str:
+    lines = ["| box | robots drawn | hypothesis-holding, \"ok\" | phi_v not decreasing | rate |"
+             " more than one switch inside L | a switch without 1)-2) | (13) broken |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+    for path in sorted(HERE.glob("rate-*.json")):
+        info = json.loads(path.read_text())
+        f = info["fails"]
+        lines.append(
+            f"| {info['box']} | {info['robots']:,} | {info['counted']:,} | {f['phi_decreasing']} |"
+            f" {f['phi_decreasing'] / info['counted']:.1e} | {f['at_most_one_inside']} | {f['premise_all']} |"
+            f" {f['ratio_min_over_c_m']} |"
+        )
     head = "| box | random failure rate | method | budget | found (of 10 seeds) | median sims to the first |"
-    lines = [head, "|---|---:|---|---:|---:|---:|"]
+    lines += ["", head, "|---|---:|---|---:|---:|---:|"]
     for path in sorted(HERE.glob("table-*.parquet")):
         t = pd.read_parquet(path)
         box = t["box"].iloc[0]
@@ -241,9 +256,10 @@ if __name__ == "__main__":
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--claim", default="phi_decreasing")
     p.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    p.add_argument("--supervisors", nargs="+", default=["theorem", "strict"], choices=["theorem", "strict"])
     a = p.parse_args()
     if a.what == "sample":
-        print(sample(a.box, a.robots, a.claim))
+        print(sample(a.box, a.robots, a.claim, tuple(a.supervisors)))
     elif a.what == "table":
         table(a.box, a.seeds, a.claim, tuple(a.methods))
     elif a.what == "audit":

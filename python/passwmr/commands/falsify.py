@@ -29,7 +29,8 @@ def register(subparsers) -> None:
     p.add_argument("--out", metavar="DIR", default=None, help="directory for the parquet files")
     p.add_argument("--all", action="store_true", help="keep searching after the first counterexample")
     p.add_argument("--method", default="cma-es", choices=list(METHODS),
-                   help="cma-es (default) or random: the spec's own distributions, the baseline")  # fmt: skip
+                   help="cma-es (default), lines, cross-entropy, or random: the spec's own distributions,"
+                        " the baseline")  # fmt: skip
     p.add_argument("--supervisor", default=None, help="the arm to search, if the spec runs several")
     p.add_argument("--decouple", default=None, choices=["true", "false"], help="the arm's decoupling")
     p.add_argument("--no-shrink", action="store_true", help="do not look for a simpler counterexample")

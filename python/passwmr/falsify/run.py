@@ -127,7 +127,10 @@ def falsify(
         Seed of the search (default 0); the same seed gives the same search.
     method : str
         "cma-es" (default: CMA-ES of the `cmaes` package over the unit box, restarts with doubled
-        population) or "random" (the spec's own distributions, batches of 256): the baseline.
+        population), "lines" (line searches along every coordinate from the best screened robots
+        to the foot of the margin's cliffs, then CMA-ES), "cross-entropy" (a Gaussian refitted to
+        the best robots seen) or "random" (the spec's own distributions, batches of 256): the
+        baseline. sweeps/falsification/README.md compares them.
     all : bool
         Keep searching after the first counterexample, to the budget (default False: stop there).
     shrink_first : bool
