@@ -36,7 +36,7 @@ def test_the_readme_rates_are_the_stored_samples():
 
 def test_every_stored_counterexample_fails_lemma_1_and_nothing_else():
     table = pd.read_csv(STUDY / "mechanism.csv")
-    assert len(table) >= 28
+    assert len(table) >= 55
     assert table[["holds_13", "premise_i", "premise_j", "lemma_premise"]].all().all()
     assert not table["lemma_holds"].any()
     assert (table["dissipated"] < table["kappa_i"]).all() and (table["lemma_bound"] > table["kappa_i"]).all()
