@@ -17,10 +17,12 @@ __all__ = [
     "validate_team",
 ]
 
-COLUMNS: list[str]
+# (name, default or None, unit, rule, doc): passwmr.COLUMNS is built from it
+COLUMNS: list[tuple[str, float | None, str, str, str]]
 CONTROLLERS: list[str]
 SUPERVISORS: list[str]
-TEAM_COLUMNS: list[str]
+# (name, default or None, unit, rule, doc, level): passwmr.team.COLUMNS is built from it
+TEAM_COLUMNS: list[tuple[str, float | None, str, str, str, str]]
 __version__: str
 
 _Columns = dict[str, npt.NDArray[np.float64]]

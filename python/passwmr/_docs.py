@@ -7,6 +7,36 @@ The contract behind them is docs/semantics.md (on the documentation site: "Seman
 
 from __future__ import annotations
 
+import math
+import textwrap
+
+from ._robots import COLUMNS
+from .team._columns import COLUMNS as TEAM_COLUMNS
+from .team._columns import ROBOT_COLUMNS, TEAM_LEVEL
+
+
+def shown(default: float | None) -> str:
+    """A default as the docs write it: NaN, inf, pi/2, 0.1; "required" for a required column."""
+    if default is None:
+        return "required"
+    if math.isnan(default):
+        return "NaN"
+    if default == math.pi / 2:
+        return "pi/2"
+    text = repr(default)
+    return text[:-2] if text.endswith(".0") else text
+
+
+def _listed(columns, names) -> str:
+    """`name [unit] = default, ...` of the columns of the core's registry, wrapped and indented."""
+    items = []
+    for name in names:
+        c = columns[name]
+        unit = f" [{c.unit}]" if c.unit else ""
+        items.append(f"{name}{unit}" + ("" if c.default is None else f" = {shown(c.default)}"))
+    return textwrap.fill(", ".join(items) + ".", width=100, initial_indent="    ", subsequent_indent="    ")
+
+
 SIMULATE = """Integrate many robots under the control law (6) and a switching supervisor, in parallel.
 
 Each robot is integrated alone (fixed-step RK4, the interpreter released), so the results do not
@@ -17,14 +47,10 @@ Parameters
 robots : DataFrame or mapping
     One row per robot: a pandas DataFrame, or a mapping of column name to a scalar or a 1-D array
     (scalars broadcast to the common length). Required: ``x0``, ``y0`` [m], ``theta0`` [rad].
-    Every other column of ``passwmr.COLUMNS`` is optional with the default in
-    ``passwmr.DEFAULTS``: v0 [m/s] = 0, w0 [rad/s] = 0, sigma0 = 1 (1 or 2), m [kg] = 1,
-    inertia [kg m^2] = 1, d [m] = 0, b [N s/m] = 1, k_v [N/m] = 1, b_w [N m s/rad] = 1,
-    k_w [N m/rad] = 1, theta1 [rad] = 0, theta2 [rad] = pi/2, delta_o [sqrt(J)] = 0.1,
-    delta_m [m] = 0.01, tau_d [s] = 0 (the dwell time), c_m [m/sqrt(J)] = NaN (NaN: use
-    the bound (15), ``passwmr.cm_bound``), x_d, y_d [m] = 0 (the goal); and the robustness options,
-    each off by default (m_hat, inertia_hat, d_hat = NaN; tau_max = inf [N m]; noise_x ... noise_w
-    = 0; noise_seed = 0; t_c [s] = 0; the baseline's k_rho, k_alpha, k_beta, k_inner).
+    Every other column of ``passwmr.COLUMNS`` is optional, with its default in
+    ``passwmr.DEFAULTS`` (c_m = NaN: the bound (15), ``passwmr.cm_bound``; the robustness options
+    are off at theirs):
+{defaults}
     The data dictionary on the documentation site lists every column.
 dt : float, default 1e-3
     RK4 step [s]. The run has ``floor(t_end/dt + 0.5)`` steps; t_k = k dt.
@@ -75,7 +101,7 @@ Examples
 >>> r = passwmr.simulate({"x0": [1.0, -1.0], "y0": 0.5, "theta0": 0.0, "b": 2.0}, t_end=5.0)
 >>> r.summary["status"].tolist()
 ['ok', 'ok']
-"""
+""".replace("{defaults}", _listed(COLUMNS, [n for n, c in COLUMNS.items() if c.default is not None]))
 
 SIMULATE_TEAM = """Integrate many teams under the coordination control (16) and a centralized supervisor.
 
@@ -85,10 +111,11 @@ Parameters
 ----------
 robots : DataFrame or mapping
     A long table, one row per robot: ``team`` (integer id), ``robot`` (0..n-1, the place in the
-    chain; default: the input order within the team), the per-robot columns x0, y0 [m],
-    theta0 [rad], v0 [m/s], w0 [rad/s], m [kg], inertia [kg m^2], d [m], and the team-level columns
-    of ``passwmr.team.TEAM_DEFAULTS`` (gains b, k_v, b_w, k_w, k_theta; theta1, theta2 [rad];
-    delta_o [sqrt(J)], delta_m [m], tau_d [s], c_m, sigma0), which must hold one value per team.
+    chain; default: the input order within the team), the per-robot columns
+{robot_level}
+    and the team-level columns of ``passwmr.team.TEAM_DEFAULTS``, which must hold one value per
+    team:
+{team_level}
     A team needs n >= 2 robots.
 graph : {"chain", "complete"}, default "chain"
     The coupling of both potentials phi_bar_v and phi_bar_w: springs between consecutive robots
@@ -114,7 +141,9 @@ Returns
 passwmr.TeamResult
     ``summary`` (one row per team), ``robots`` (final states), ``switches``, and with
     record_every the two trajectories.
-"""
+""".replace("{robot_level}", _listed(TEAM_COLUMNS, ROBOT_COLUMNS)).replace(
+    "{team_level}", _listed(TEAM_COLUMNS, TEAM_LEVEL)
+)
 
 CM_BOUND = """The bound (15) on c_m for the quadratic potential: alpha [sin(psi_o - dpsi) - sin(dpsi)].
 

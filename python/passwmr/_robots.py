@@ -1,64 +1,42 @@
 """The `robots` table: its columns, their defaults, and the conversion to float64 columns.
 
+The columns are the core's (`_core.COLUMNS`, from rust/core/src/columns.rs), never listed here.
 Both the Rust core and the reference integrator take the same dictionary of equal-length
 float64 arrays that `to_columns` builds; what the values must satisfy is checked by the core.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
+from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 
+from . import _core
 from .errors import InvalidInputError
 
-REQUIRED = ("x0", "y0", "theta0")
 
-# Defaults of the optional columns (the issue's contract); c_m = NaN means "use the bound (15)".
-DEFAULTS: dict[str, float] = {
-    "v0": 0.0,
-    "w0": 0.0,
-    "sigma0": 1.0,
-    "m": 1.0,
-    "inertia": 1.0,
-    "d": 0.0,
-    "b": 1.0,
-    "k_v": 1.0,
-    "b_w": 1.0,
-    "k_w": 1.0,
-    "theta1": 0.0,
-    "theta2": math.pi / 2,
-    "delta_o": 0.1,
-    "delta_m": 0.01,
-    "tau_d": 0.0,
-    "c_m": math.nan,
-    "x_d": 0.0,
-    "y_d": 0.0,
-    # Robustness options (docs/semantics.md), each off at its default.
-    "m_hat": math.nan,  # the controller's estimates; NaN: the true value
-    "inertia_hat": math.nan,
-    "d_hat": math.nan,
-    "tau_max": math.inf,  # wheel-torque limit; inf: none
-    "wheel_r": 0.1,  # wheel radius r and half-width c of Sec. II (used with tau_max)
-    "wheel_c": 0.2,
-    "noise_x": 0.0,  # sensor-noise standard deviations
-    "noise_y": 0.0,
-    "noise_theta": 0.0,
-    "noise_v": 0.0,
-    "noise_w": 0.0,
-    "noise_seed": 0.0,  # the robot's noise stream
-    "t_c": 0.0,  # control period; 0: continuous
-    "k_rho": 1.0,  # gains of the baseline, controller="polar"
-    "k_alpha": 3.0,
-    "k_beta": 2.0,
-    "k_inner": 20.0,
-}
+class Column(NamedTuple):
+    """One input column of the core's registry (rust/core/src/columns.rs)."""
 
-COLUMNS: tuple[str, ...] = REQUIRED + tuple(DEFAULTS)
+    name: str
+    default: float | None  # None: every robot must give it
+    unit: str
+    rule: str  # what every value must satisfy, as the core checks it
+    doc: str
 
 
-def read_table(robots, columns: tuple[str, ...], required: tuple[str, ...]) -> tuple[dict, int]:
+# The core's table, the one list of the columns: their order, defaults, rules, units and docs.
+COLUMNS: Mapping[str, Column] = MappingProxyType({c[0]: Column(*c) for c in _core.COLUMNS})
+REQUIRED: tuple[str, ...] = tuple(name for name, c in COLUMNS.items() if c.default is None)
+# c_m = NaN means "use the bound (15)"; the robustness options are off at their defaults.
+DEFAULTS: Mapping[str, float] = MappingProxyType(
+    {name: c.default for name, c in COLUMNS.items() if c.default is not None}
+)
+
+
+def read_table(robots, columns: Collection[str], required: tuple[str, ...]) -> tuple[dict, int]:
     """The given columns of a DataFrame or mapping as float64 arrays (0-d for a scalar), and the
     common length n; unknown or missing columns, non-numbers and unequal lengths are refused."""
     if hasattr(robots, "to_dict") and hasattr(robots, "columns"):  # a pandas DataFrame
@@ -71,12 +49,18 @@ def read_table(robots, columns: tuple[str, ...], required: tuple[str, ...]) -> t
         )
     unknown = sorted(set(items) - set(columns))
     if unknown:
+        known = ", ".join(columns)
         raise InvalidInputError(
-            f"robots: unknown column {unknown[0]!r}; the columns are {', '.join(columns)}"
-        )
+            f"robots: unknown column {unknown[0]!r}; the columns are {known}",
+            column=unknown[0], reason=f"unknown column; the columns are {known}",
+        )  # fmt: skip
     missing = [c for c in required if c not in items]
     if missing:
-        raise InvalidInputError(f"robots: required column {missing[0]!r} is missing")
+        raise InvalidInputError(
+            f"robots: required column {missing[0]!r} is missing",
+            column=missing[0],
+            reason="required column is missing",
+        )
 
     arrays: dict[str, np.ndarray] = {}
     for name, value in items.items():

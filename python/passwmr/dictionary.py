@@ -1,18 +1,26 @@
 """The data dictionary: every column of a Result, a TeamResult and a sweep dataset, with its unit and
 meaning. The column lists come from the code that writes the tables (the tests compare them with
 the columns of real runs, and docs/columns.md with `markdown()`), so the dictionary cannot drift.
+The input columns' tables of docs/semantics.md and docs/team.md are the core's registry, rendered.
 
     python -m passwmr.dictionary > docs/columns.md
+    python -m passwmr.dictionary inputs        # the table of docs/semantics.md, "Input columns"
+    python -m passwmr.dictionary team-inputs   # the table of docs/team.md, "Input: the long table"
 """
 
 from __future__ import annotations
 
+import sys
+
+from ._docs import shown
 from ._result import SUMMARY_OUTPUTS, SWITCH_COLUMNS, TRAJECTORY_COLUMNS
 from ._robots import COLUMNS
 from .team import _result as team_result
+from .team._columns import COLUMNS as TEAM_COLUMNS
+from .team._columns import REQUIRED as TEAM_REQUIRED
 from .team._columns import ROBOT_COLUMNS, TEAM_LEVEL
 
-__all__ = ["DESCRIPTIONS", "markdown", "tables"]
+__all__ = ["DESCRIPTIONS", "input_table", "markdown", "tables", "team_input_table"]
 
 # Design coordinates of a sweep robot (sweep/sampling.py): robot = (sample * replicates + replicate)
 # * n_arms + arm, sample = draw * n_grid + grid_point.
@@ -36,45 +44,14 @@ _IDS = {
 _INPUTS = {
     "radius": ("m", "the start's distance from the goal (x_d, y_d), when [initial] gives it in polar form"),
     "bearing": ("rad", "the start's bearing about the goal, when [initial] gives it in polar form"),
-    "x0": ("m", "initial x"), "y0": ("m", "initial y"), "theta0": ("rad", "initial heading"),
-    "v0": ("m/s", "initial forward speed"), "w0": ("rad/s", "initial turn rate"),
-    "sigma0": ("", "initial switching signal (1 or 2)"),
-    "m": ("kg", "mass (D in (2))"), "inertia": ("kg m^2", "I = I_c + m d^2 (2)"),
-    "d": ("m", "centre of mass ahead of the axle (Sec. II)"),
-    "b": ("N s/m", "damping gain of the v-loop in (6)"),
-    "k_v": ("N/m", "stiffness: phi_v = k_v/2 |p - p_d|^2"),
-    "b_w": ("N m s/rad", "damping gain of the heading loop"),
-    "k_w": ("N m/rad", "stiffness of the heading loop"),
-    "k_theta": ("N m/rad", "heading coupling gain of the team potential phi_bar_w (16)"),
-    "theta1": ("rad", "angle of the normal of M_1 (the final heading)"),
-    "theta2": ("rad", "angle of the normal of M_2"),
-    "delta_o": ("sqrt(J)", "performance bound: the level set L = {phi_v <= delta_o^2}"),
-    "delta_m": ("m", "half-width of the strip about M_sigma where condition 2) allows a switch"),
-    "tau_d": ("s", "dwell time between switches, rounded to n_d = floor(tau_d/dt + 0.5) steps"),
-    "c_m": ("m/sqrt(J)", "the constant of (13) as used: the input, or the bound (15) when the input is NaN "
-            "(NaN under dwell when the bound is not > 0)"),
-    "x_d": ("m", "goal x"), "y_d": ("m", "goal y"),
-    "m_hat": ("kg", "the controller's estimate of m (NaN: the true value)"),
-    "inertia_hat": ("kg m^2", "the controller's estimate of the inertia (NaN: the true value)"),
-    "d_hat": ("m", "the controller's estimate of d (NaN: the true value)"),
-    "tau_max": ("N m", "wheel-torque limit (inf: none)"),
-    "wheel_r": ("m", "wheel radius r (Sec. II; used with tau_max)"),
-    "wheel_c": ("m", "half of the axle length c (Sec. II; used with tau_max)"),
-    "noise_x": ("m", "standard deviation of the sensor noise on x"),
-    "noise_y": ("m", "standard deviation of the sensor noise on y"),
-    "noise_theta": ("rad", "standard deviation of the sensor noise on theta"),
-    "noise_v": ("m/s", "standard deviation of the sensor noise on v"),
-    "noise_w": ("rad/s", "standard deviation of the sensor noise on w"),
-    "noise_seed": ("", "the robot's noise stream (in a sweep: its robot id unless [params] sets it)"),
-    "t_c": ("s", "control period of the sampled-data controller (0: continuous)"),
-    "k_rho": ("1/s", "baseline gain"), "k_alpha": ("1/s", "baseline gain"), "k_beta": ("", "baseline gain"),
-    "k_inner": ("1/s", "baseline inner velocity-loop gain"),
     "n": ("", "team size"), "spread": ("m", "the team's initial spread (the sweep's [team] spread)"),
     "t_end": ("s", "the team's horizon: sweep.t_end * (n/2)^t_end_power"),
     "p_e_norm0": ("m", "||p_e|| at t = 0"), "phi_v0": ("J", "phi_bar_v at t = 0"),
 }  # fmt: skip
 
 _OUTPUTS = {
+    "c_m": ("m/sqrt(J)", "the constant of (13) as used: the input, or the bound (15) when the input is NaN "
+            "(NaN under dwell when the bound is not > 0)"),
     "x": ("m", "final x (at t_end, or where the run stopped)"), "y": ("m", "final y"),
     "theta": ("rad", "final heading (not wrapped)"), "v": ("m/s", "final forward speed"),
     "w": ("rad/s", "final turn rate"), "sigma": ("", "switching signal (final; in a log: the new one)"),
@@ -127,7 +104,10 @@ _OUTPUTS = {
     "row": ("", "the robot's row in the input table"),
 }  # fmt: skip
 
-DESCRIPTIONS: dict[str, tuple[str, str]] = {**_IDS, **_INPUTS, **_OUTPUTS}
+# The input columns' units and docs are the core's registry's (passwmr.COLUMNS, passwmr.team.COLUMNS);
+# the ids and c_m (as used) are described as the tables report them.
+_REGISTRY = {name: (c.unit, c.doc) for table in (COLUMNS, TEAM_COLUMNS) for name, c in table.items()}
+DESCRIPTIONS: dict[str, tuple[str, str]] = {**_REGISTRY, **_IDS, **_INPUTS, **_OUTPUTS}
 
 _TEAM_IDS = ("team", "sample", "draw", "grid_point", "replicate", "arm", "graph", "supervisor", "decouple")
 _TEAM_INPUTS = ("n", "spread", "t_end", "p_e_norm0", "phi_v0", "cm_bound")
@@ -190,5 +170,23 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|")  # a bar inside a table cell ends the cell
 
 
+def input_table() -> str:
+    """The input columns of a robot, as docs/semantics.md lists them (a test checks that page)."""
+    rows = ["| column | default | unit | rule | meaning |", "|---|---|---|---|---|"]
+    rows += [f"| `{c.name}` | {shown(c.default)} | {c.unit} | {_cell(c.rule)} | {_cell(c.doc)} |"
+             for c in COLUMNS.values()]  # fmt: skip
+    return "\n".join(rows) + "\n"
+
+
+def team_input_table() -> str:
+    """The long table of a team batch, as docs/team.md lists it (a test checks that page)."""
+    rows = ["| column | level | default | unit | rule | meaning |", "|---|---|---|---|---|---|"]
+    for c in TEAM_COLUMNS.values():
+        default = shown(c.default) if c.default is not None or c.name in TEAM_REQUIRED else "input order"
+        rows.append(f"| `{c.name}` | {c.level} | {default} | {c.unit} | {_cell(c.rule)} | {_cell(c.doc)} |")
+    return "\n".join(rows) + "\n"
+
+
 if __name__ == "__main__":
-    print(markdown(), end="")
+    pick = {"inputs": input_table, "team-inputs": team_input_table}
+    print((pick[sys.argv[1]] if len(sys.argv) > 1 else markdown)(), end="")

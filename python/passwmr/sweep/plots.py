@@ -34,6 +34,7 @@ import matplotlib.ticker as mticker
 import numpy as np
 import pandas as pd
 
+from .._robots import COLUMNS
 from ..errors import InvalidInputError
 from .dataset import Dataset
 from .distributions import Distribution, Grid
@@ -48,15 +49,10 @@ LABELS = {
     "tau_max": "wheel-torque limit", "t_c": "control period t_c", "m_hat": r"$\hat m$", "d_hat": r"$\hat d$",
     "inertia_hat": r"$\hat I$",
 }  # fmt: skip
-# the unit of every input column (docs/semantics.md); "-" for a dimensionless one
+# the unit of every input column (the core's registry, passwmr.COLUMNS); "-" for a dimensionless one
 UNITS = {
-    "x0": "m", "y0": "m", "radius": "m", "bearing": "rad", "theta0": "rad", "v0": "m/s", "w0": "rad/s",
-    "sigma0": "-", "m": "kg", "inertia": "kg m^2", "d": "m", "b": "N s/m", "k_v": "N/m", "b_w": "N m s/rad",
-    "k_w": "N m/rad", "theta1": "rad", "theta2": "rad", "delta_o": "sqrt(J)", "delta_m": "m", "tau_d": "s",
-    "x_d": "m", "y_d": "m", "m_hat": "kg", "inertia_hat": "kg m^2", "d_hat": "m", "tau_max": "N m",
-    "wheel_r": "m", "wheel_c": "m", "noise_x": "m", "noise_y": "m", "noise_theta": "rad", "noise_v": "m/s",
-    "noise_w": "rad/s", "noise_seed": "-", "t_c": "s", "k_rho": "1/s", "k_alpha": "1/s", "k_beta": "1/s",
-    "k_inner": "1/s", "c_m": "m/sqrt(J)", "cm_bound": "m/sqrt(J)",
+    **{name: column.unit or "-" for name, column in COLUMNS.items()},
+    "radius": "m", "bearing": "rad", "cm_bound": "m/sqrt(J)",
 }  # fmt: skip
 METRICS = (
     ("n_switch", "median switch count", "median", "viridis"),

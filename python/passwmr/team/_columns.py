@@ -9,43 +9,43 @@ core checks that, and every value, and names the column, row, team and robot whe
 
 from __future__ import annotations
 
-import math
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 
+from .. import _core
 from .._robots import read_table
 
-REQUIRED = ("team", "x0", "y0", "theta0")
 
+class TeamColumn(NamedTuple):
+    """One column of the core's team table (rust/core/src/columns.rs): a column and its level,
+    "id" (team, robot), "robot" (may differ along a team) or "team" (one value per team)."""
+
+    name: str
+    default: float | None  # None: required, but for `robot` (absent: the input order in the team)
+    unit: str
+    rule: str
+    doc: str
+    level: str
+
+
+# The core's table: the columns shared with a single robot are that robot's column.
+COLUMNS: Mapping[str, TeamColumn] = MappingProxyType({c[0]: TeamColumn(*c) for c in _core.TEAM_COLUMNS})
+REQUIRED: tuple[str, ...] = tuple(n for n, c in COLUMNS.items() if c.default is None and n != "robot")
 # Per-robot columns: they may differ between the robots of a team.
-ROBOT_DEFAULTS: dict[str, float] = {
-    "v0": 0.0,
-    "w0": 0.0,
-    "m": 1.0,
-    "inertia": 1.0,
-    "d": 0.0,
-}
-
+ROBOT_COLUMNS: tuple[str, ...] = tuple(n for n, c in COLUMNS.items() if c.level == "robot")
 # Team-level columns: one value per team (repeat it on every row of the team, or give a scalar).
-TEAM_DEFAULTS: dict[str, float] = {
-    "sigma0": 1.0,
-    "b": 1.0,
-    "b_w": 1.0,
-    "k_w": 1.0,
-    "k_v": 1.0,
-    "k_theta": 1.0,
-    "theta1": 0.0,
-    "theta2": math.pi / 2,
-    "delta_o": 0.1,
-    "delta_m": 0.01,
-    "tau_d": 0.0,
-    "c_m": math.nan,  # NaN: the team bound (docs/team.md)
-}
-
-DEFAULTS: dict[str, float] = {**ROBOT_DEFAULTS, **TEAM_DEFAULTS}
-ROBOT_COLUMNS: tuple[str, ...] = ("x0", "y0", "theta0", *ROBOT_DEFAULTS)
-TEAM_LEVEL: tuple[str, ...] = tuple(TEAM_DEFAULTS)
-COLUMNS: tuple[str, ...] = ("team", "robot", *ROBOT_COLUMNS, *TEAM_LEVEL)
+TEAM_LEVEL: tuple[str, ...] = tuple(n for n, c in COLUMNS.items() if c.level == "team")
+ROBOT_DEFAULTS: Mapping[str, float] = MappingProxyType(
+    {n: d for n in ROBOT_COLUMNS if (d := COLUMNS[n].default) is not None}
+)
+# c_m = NaN: the team bound (docs/team.md)
+TEAM_DEFAULTS: Mapping[str, float] = MappingProxyType(
+    {n: d for n in TEAM_LEVEL if (d := COLUMNS[n].default) is not None}
+)
+DEFAULTS: Mapping[str, float] = MappingProxyType({**ROBOT_DEFAULTS, **TEAM_DEFAULTS})
 
 
 def appearance_order(team: np.ndarray) -> np.ndarray:

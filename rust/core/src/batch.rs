@@ -231,7 +231,7 @@ fn offset(error: Error, start: usize, columns: &[&[f64]]) -> Error {
         } => {
             let shared = crate::COLUMNS
                 .iter()
-                .position(|c| *c == field)
+                .position(|c| c.name == field)
                 .is_some_and(|j| columns[j].len() == 1);
             let robot = if shared { robot } else { robot + start };
             Error::InvalidValue {

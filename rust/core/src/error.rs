@@ -19,6 +19,10 @@ pub enum Error {
         value: String,
         reason: String,
     },
+    /// A column the core does not know (a misspelt name, an id column passed on): refused, never
+    /// ignored.
+    #[error("unknown column '{name}'; the columns are {known}")]
+    UnknownColumn { name: String, known: String },
     /// The batch was cancelled (Ctrl-C) before it finished.
     #[error("the run was interrupted")]
     Interrupted,

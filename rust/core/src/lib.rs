@@ -8,6 +8,7 @@ pub mod baseline;
 pub mod batch;
 pub mod bounds;
 pub mod claims;
+pub mod columns;
 pub mod control;
 pub mod controller;
 pub mod drive;
@@ -26,7 +27,8 @@ pub mod supervisor;
 pub mod team;
 
 pub use batch::{BatchOutput, Kernel, run_batch, run_batch_with, run_columns, validate_columns};
+pub use columns::{COLUMNS, Column, Level, Rule, TEAM_COLUMNS, TeamColumn};
 pub use error::Error;
-pub use params::{COLUMNS, Controller, Robot, Settings, robots_from_columns};
+pub use params::{Controller, Robot, Settings, robots_from_columns};
 pub use run::{Outcome, RobotRun, Sample, Status, SwitchRecord, run_robot};
 pub use supervisor::SupervisorKind;

@@ -1,8 +1,10 @@
-//! The per-robot input columns, their validation, and the run-wide settings.
+//! The robots built from their input columns (the table is columns.rs), and the run-wide
+//! settings.
 
 use crate::actuator::Wheels;
 use crate::baseline::PolarGains;
 use crate::bounds::{cm_bound, kappa_max};
+use crate::columns::{COLUMNS, column};
 use crate::control::{ControlLaw, Gains};
 pub use crate::controller::Controller;
 use crate::error::Error;
@@ -13,84 +15,6 @@ use crate::sensor::Sensor;
 use crate::sphere_world::{SphereWorld, World};
 use crate::stability::{SwitchingLoop, polar_modes, switching_modes, unstable};
 use crate::supervisor::{Supervisor, SupervisorKind};
-
-/// The input columns, in the order the binding passes them: the paper's, then the robustness
-/// options (docs/semantics.md), each off at its default.
-pub const COLUMNS: [&str; 38] = [
-    "x0",
-    "y0",
-    "theta0",
-    "v0",
-    "w0",
-    "sigma0",
-    "m",
-    "inertia",
-    "d",
-    "b",
-    "k_v",
-    "b_w",
-    "k_w",
-    "theta1",
-    "theta2",
-    "delta_o",
-    "delta_m",
-    "tau_d",
-    "c_m",
-    "x_d",
-    "y_d",
-    "m_hat",
-    "inertia_hat",
-    "d_hat",
-    "tau_max",
-    "wheel_r",
-    "wheel_c",
-    "noise_x",
-    "noise_y",
-    "noise_theta",
-    "noise_v",
-    "noise_w",
-    "noise_seed",
-    "t_c",
-    "k_rho",
-    "k_alpha",
-    "k_beta",
-    "k_inner",
-];
-
-/// Columns that must be > 0, and those that must be >= 0 (NaN passes where it is allowed).
-const POSITIVE: [&str; 17] = [
-    "m",
-    "inertia",
-    "b",
-    "k_v",
-    "b_w",
-    "k_w",
-    "delta_o",
-    "delta_m",
-    "m_hat",
-    "inertia_hat",
-    "tau_max",
-    "wheel_r",
-    "wheel_c",
-    "k_rho",
-    "k_alpha",
-    "k_beta",
-    "k_inner",
-];
-const NON_NEGATIVE: [&str; 10] = [
-    "d",
-    "tau_d",
-    "d_hat",
-    "noise_x",
-    "noise_y",
-    "noise_theta",
-    "noise_v",
-    "noise_w",
-    "noise_seed",
-    "t_c",
-];
-/// Columns where NaN means "the default of the model" (c_m: the bound (15); hats: the truth).
-const NAN_ALLOWED: [&str; 4] = ["c_m", "m_hat", "inertia_hat", "d_hat"];
 
 /// Run-wide settings of a batch.
 #[derive(Debug, Clone, PartialEq)]
@@ -199,32 +123,6 @@ impl Robot {
     }
 }
 
-/// The index of a column in [`COLUMNS`]; in a `const` block, found at compile time.
-pub const fn column(name: &str) -> usize {
-    let mut j = 0;
-    while j < COLUMNS.len() {
-        if same(COLUMNS[j].as_bytes(), name.as_bytes()) {
-            return j;
-        }
-        j += 1;
-    }
-    panic!("no such column")
-}
-
-const fn same(a: &[u8], b: &[u8]) -> bool {
-    if a.len() != b.len() {
-        return false;
-    }
-    let mut i = 0;
-    while i < a.len() {
-        if a[i] != b[i] {
-            return false;
-        }
-        i += 1;
-    }
-    true
-}
-
 /// The number of robots n of the columns: every one of [`COLUMNS`] is there, each of n values or
 /// of one (a default or a scalar, which holds for every robot, not copied n times).
 pub fn batch_len(columns: &[&[f64]]) -> Result<usize, Error> {
@@ -232,11 +130,12 @@ pub fn batch_len(columns: &[&[f64]]) -> Result<usize, Error> {
         return Err(Error::InvalidSetting {
             name: "columns",
             value: columns.len().to_string(),
-            reason: format!("expected the {} columns {:?}", COLUMNS.len(), COLUMNS),
+            reason: format!("expected the {} columns {:?}", COLUMNS.len(), names()),
         });
     }
     let n = columns.iter().map(|c| c.len()).max().unwrap_or(0);
-    for (name, values) in COLUMNS.iter().zip(columns) {
+    for (entry, values) in COLUMNS.iter().zip(columns) {
+        let name = entry.name;
         if values.len() != n && values.len() != 1 {
             return Err(Error::InvalidSetting {
                 name: "columns",
@@ -246,6 +145,10 @@ pub fn batch_len(columns: &[&[f64]]) -> Result<usize, Error> {
         }
     }
     Ok(n)
+}
+
+fn names() -> Vec<&'static str> {
+    COLUMNS.iter().map(|c| c.name).collect()
 }
 
 /// `at(j)` is a robot's value of column j; `get!(at, "x0")` its value of x0, the column's index
@@ -261,47 +164,17 @@ macro_rules! get {
 pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Vec<Robot>, Error> {
     settings.validate()?;
     let n = batch_len(columns)?;
-    for (name, values) in COLUMNS.iter().zip(columns) {
-        // the column's rules, looked up once, not at every value
-        let nan_allowed = NAN_ALLOWED.contains(name);
-        let inf_allowed = *name == "tau_max";
-        let positive = POSITIVE.contains(name);
-        let non_negative = NON_NEGATIVE.contains(name);
-        let special = ["sigma0", "c_m", "noise_seed", "t_c"].contains(name);
+    for (entry, values) in COLUMNS.iter().zip(columns) {
+        // the column's rule, looked up once, not at every value
+        let (field, rule) = (entry.name, entry.rule);
         for (robot, &value) in values.iter().enumerate() {
-            let fail = |reason: &str| {
-                Err(Error::InvalidValue {
-                    field: name,
+            if let Some(reason) = rule.broken(value, settings.dt) {
+                return Err(Error::InvalidValue {
+                    field,
                     robot,
                     value,
-                    reason: reason.to_string(),
-                })
-            };
-            let nan_ok = nan_allowed && value.is_nan();
-            let inf_ok = inf_allowed && value == f64::INFINITY;
-            if !(value.is_finite() || nan_ok || inf_ok) {
-                return fail("must be finite");
-            }
-            if positive && value <= 0.0 {
-                return fail("must be > 0");
-            }
-            if non_negative && value < 0.0 {
-                return fail("must be >= 0");
-            }
-            if !special {
-                continue;
-            }
-            if *name == "sigma0" && value != 1.0 && value != 2.0 {
-                return fail("the switching signal must be 1 or 2");
-            }
-            if *name == "c_m" && value <= 0.0 {
-                return fail("c_m of (13) must be > 0 (or NaN for the bound (15))");
-            }
-            if *name == "noise_seed" && (value.fract() != 0.0 || value >= 2f64.powi(53)) {
-                return fail("the noise seed must be a whole number in [0, 2^53)");
-            }
-            if *name == "t_c" && value > 0.0 && value < settings.dt * (1.0 - 1e-9) {
-                return fail("the control period must be 0 (continuous) or >= dt");
+                    reason: reason.into_owned(),
+                });
             }
         }
     }

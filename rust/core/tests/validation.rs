@@ -65,12 +65,13 @@ fn bad_settings_are_refused() {
 /// error names the first offending robot in input order, whatever the thread count.
 #[test]
 fn the_first_bad_robot_of_a_large_batch_is_named() {
-    use passwmr_core::{COLUMNS, run_columns, validate_columns};
+    use passwmr_core::columns::column;
+    use passwmr_core::{run_columns, validate_columns};
     use std::sync::atomic::AtomicBool;
     let n = 70_000; // more than one chunk of 65,536
     let settings = common::settings(SupervisorKind::Dwell, 1e-3, 1.0);
     let mut columns: Vec<Vec<f64>> = common::defaults().iter().map(|(_, v)| vec![*v]).collect();
-    let b = COLUMNS.iter().position(|c| *c == "b").unwrap();
+    let b = column("b");
     columns[b] = vec![1.0; n];
     columns[b][69_000] = -2.0; // in the second chunk
     columns[b][41_000] = -1.0; // in a later piece of the first
@@ -87,12 +88,13 @@ fn the_first_bad_robot_of_a_large_batch_is_named() {
 /// Columns of unequal lengths are refused by name before any slicing, for runs and checks.
 #[test]
 fn columns_of_unequal_lengths_are_refused() {
-    use passwmr_core::{COLUMNS, run_columns, validate_columns};
+    use passwmr_core::columns::column;
+    use passwmr_core::{run_columns, validate_columns};
     use std::sync::atomic::AtomicBool;
     let settings = common::settings(SupervisorKind::Dwell, 1e-3, 1.0);
     let mut columns: Vec<Vec<f64>> = common::defaults().iter().map(|(_, v)| vec![*v]).collect();
     columns[0] = vec![0.0; 10];
-    columns[COLUMNS.iter().position(|c| *c == "y0").unwrap()] = vec![0.0; 7];
+    columns[column("y0")] = vec![0.0; 7];
     let slices: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
     let expected = "columns = y0 has 7 values: every column must have 1 or 10 values";
     let got = validate_columns(&slices, &settings, None).unwrap_err();

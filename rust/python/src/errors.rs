@@ -47,6 +47,12 @@ pub fn to_pyerr(py: Python<'_>, error: Error) -> PyErr {
             value,
             reason,
         } => invalid(name, None, PyString::new(py, value).into_any(), reason),
+        Error::UnknownColumn { name, known } => invalid(
+            name,
+            None,
+            PyNone::get(py).to_owned().into_any(),
+            &format!("unknown column; the columns are {known}"),
+        ),
     }
 }
 

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use passwmr_core::sphere_world::{Obstacle, World};
 use passwmr_core::{
-    COLUMNS, Controller, Error, Outcome, Sample, Settings, SupervisorKind, SwitchRecord,
+    COLUMNS, Column, Controller, Error, Outcome, Sample, Settings, SupervisorKind, SwitchRecord,
     run_columns, validate_columns,
 };
 use pyo3::prelude::*;
@@ -102,22 +102,47 @@ fn parse_world(world: &Bound<'_, PyDict>) -> PyResult<World> {
     })
 }
 
-/// Borrow the columns of COLUMNS from the dict built by passwmr._robots.to_columns.
-fn extract_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonlyArray1<'py, f64>>> {
-    COLUMNS
-        .iter()
+/// Borrow the columns of `table` from the dict built by passwmr._robots.to_columns (or
+/// passwmr.team._columns), in the table's order; a key the table does not know is refused by name.
+pub(crate) fn extract_columns<'py>(
+    columns: &Bound<'py, PyDict>,
+    names: impl Iterator<Item = &'static str> + Clone,
+) -> PyResult<Vec<PyReadonlyArray1<'py, f64>>> {
+    let py = columns.py();
+    let arrays = names
+        .clone()
         .map(|name| {
-            let item = columns.get_item(name)?.ok_or_else(|| {
-                refused(
-                    columns.py(),
-                    name,
-                    String::new(),
-                    "this input column is missing",
-                )
-            })?;
+            let item = columns
+                .get_item(name)?
+                .ok_or_else(|| refused(py, name, String::new(), "this input column is missing"))?;
             item.extract::<PyReadonlyArray1<'py, f64>>()
         })
-        .collect()
+        .collect::<PyResult<Vec<_>>>()?;
+    // every column of the table is there: one key more is one the core does not know
+    if columns.len() > arrays.len() {
+        for key in columns.keys() {
+            let key: String = key.extract()?;
+            passwmr_core::columns::position(names.clone(), &key).map_err(|e| to_pyerr(py, e))?;
+        }
+    }
+    Ok(arrays)
+}
+
+fn robot_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonlyArray1<'py, f64>>> {
+    extract_columns(columns, COLUMNS.iter().map(|c| c.name))
+}
+
+/// A column as Python's passwmr.Column takes it: (name, default or None, unit, rule, doc).
+pub(crate) type ColumnRecord = (
+    &'static str,
+    Option<f64>,
+    &'static str,
+    &'static str,
+    &'static str,
+);
+
+pub(crate) fn record(c: &Column) -> ColumnRecord {
+    (c.name, c.default, c.unit, c.rule.text(), c.doc)
 }
 
 /// The settings of a single-robot batch, parsed while attached.
@@ -179,7 +204,7 @@ fn validate(
     controller: &str,
     world: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<()> {
-    let arrays = extract_columns(columns)?;
+    let arrays = robot_columns(columns)?;
     let slices = borrow(&arrays)?;
     let parsed = settings_of(
         dt,
@@ -221,7 +246,7 @@ fn simulate<'py>(
     controller: &str,
     world: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Tables<'py>> {
-    let arrays = extract_columns(columns)?;
+    let arrays = robot_columns(columns)?;
     let slices = borrow(&arrays)?;
     let (settings, threads) = settings_of(
         dt,
@@ -396,7 +421,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cm_bound, m)?)?;
     m.add_function(wrap_pyfunction!(_after_fork, m)?)?;
     team::register(m)?;
-    m.add("COLUMNS", COLUMNS.to_vec())?;
+    // the input columns, listed once (by the core): passwmr.COLUMNS and DEFAULTS are built from them
+    m.add("COLUMNS", COLUMNS.iter().map(record).collect::<Vec<_>>())?;
     // the names of the controllers and supervisors, listed once (by the core)
     m.add("CONTROLLERS", Controller::names())?;
     m.add("SUPERVISORS", SupervisorKind::names())?;

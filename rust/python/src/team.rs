@@ -2,16 +2,26 @@
 //! per-robot columns out. As for single robots, inputs are checked attached, the batch runs
 //! detached (interrupt.rs).
 
-use numpy::{IntoPyArray, PyReadonlyArray1};
+use numpy::IntoPyArray;
 use passwmr_core::Error;
 use passwmr_core::Settings;
 use passwmr_core::team::{Graph, TEAM_COLUMNS, Team, TeamRun, run_teams, teams_from_columns};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::{refused, to_pyerr};
+use crate::errors::to_pyerr;
 use crate::interrupt::detach_interruptible;
-use crate::parse_settings;
+use crate::{extract_columns, parse_settings, record};
+
+/// A team column as Python's passwmr.team.TeamColumn takes it: a column's record and its level.
+type TeamRecord = (
+    &'static str,
+    Option<f64>,
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static str,
+);
 
 const STATE: [&str; 5] = ["x", "y", "theta", "v", "w"];
 
@@ -30,24 +40,6 @@ fn parse_graph(graph: &str) -> Result<Graph, Error> {
     })
 }
 
-/// Borrow the columns of TEAM_COLUMNS from the dict built by passwmr.team._columns.
-fn extract_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonlyArray1<'py, f64>>> {
-    TEAM_COLUMNS
-        .iter()
-        .map(|name| {
-            let item = columns.get_item(name)?.ok_or_else(|| {
-                refused(
-                    columns.py(),
-                    name,
-                    String::new(),
-                    "this input column is missing",
-                )
-            })?;
-            item.extract::<PyReadonlyArray1<'py, f64>>()
-        })
-        .collect()
-}
-
 #[allow(clippy::too_many_arguments)]
 fn prepare(
     py: Python<'_>,
@@ -61,7 +53,7 @@ fn prepare(
     record_every: Option<i64>,
     threads: Option<i64>,
 ) -> PyResult<(Vec<Team>, Settings, Option<usize>)> {
-    let arrays = extract_columns(columns)?;
+    let arrays = extract_columns(columns, TEAM_COLUMNS.iter().map(|c| c.column.name))?;
     let slices = arrays
         .iter()
         .map(|a| a.as_slice().map_err(PyErr::from))
@@ -333,6 +325,14 @@ fn team_trajectory_columns<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_team, m)?)?;
     m.add_function(wrap_pyfunction!(validate_team, m)?)?;
-    m.add("TEAM_COLUMNS", TEAM_COLUMNS.to_vec())?;
+    // (name, default, unit, rule, doc, level): passwmr.team's columns and defaults come from these
+    let records: Vec<TeamRecord> = TEAM_COLUMNS
+        .iter()
+        .map(|c| {
+            let (name, default, unit, rule, doc) = record(&c.column);
+            (name, default, unit, rule, doc, c.level.as_str())
+        })
+        .collect();
+    m.add("TEAM_COLUMNS", records)?;
     Ok(())
 }

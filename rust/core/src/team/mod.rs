@@ -13,7 +13,8 @@ pub mod params;
 pub mod potentials;
 pub mod run;
 
+pub use crate::columns::TEAM_COLUMNS;
 pub use batch::{run_team, run_teams, run_teams_with};
-pub use params::{TEAM_COLUMNS, TEAM_LEVEL, Team, teams_from_columns};
+pub use params::{Team, teams_from_columns};
 pub use potentials::{Graph, Potentials};
 pub use run::{TeamOutcome, TeamRun, TeamSample, TeamSwitch};

@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 
 use nalgebra::DVector;
 
+use crate::columns::{Level, TEAM_COLUMNS, team_column};
 use crate::control::Gains;
 use crate::error::Error;
 use crate::model::{Plant, State};
@@ -18,26 +19,6 @@ use crate::params::Settings;
 use crate::supervisor::{Supervisor, SupervisorKind};
 use crate::team::bounds::{cm_bound_team, kappa_max_team};
 use crate::team::potentials::{Graph, Potentials};
-
-/// The input columns, in the order the binding passes them.
-pub const TEAM_COLUMNS: [&str; 22] = [
-    "team", "robot", "x0", "y0", "theta0", "v0", "w0", "m", "inertia", "d", "sigma0", "b", "b_w",
-    "k_w", "k_v", "k_theta", "theta1", "theta2", "delta_o", "delta_m", "tau_d", "c_m",
-];
-
-/// The columns that must hold one value per team.
-pub const TEAM_LEVEL: [&str; 12] = [
-    "sigma0", "b", "b_w", "k_w", "k_v", "k_theta", "theta1", "theta2", "delta_o", "delta_m",
-    "tau_d", "c_m",
-];
-
-const POSITIVE: [&str; 9] = [
-    "m", "inertia", "b", "b_w", "k_w", "k_v", "k_theta", "delta_o", "delta_m",
-];
-const NON_NEGATIVE: [&str; 2] = ["d", "tau_d"];
-
-/// Team ids and robot indices are carried as f64 and must be integers that f64 holds exactly.
-const MAX_ID: f64 = 9_007_199_254_740_992.0; // 2^53
 
 /// One robot of a team: where it came from, its initial state and its plant (2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -89,10 +70,6 @@ impl Team {
     }
 }
 
-fn whole(value: f64) -> bool {
-    value.is_finite() && value.fract() == 0.0 && value.abs() <= MAX_ID
-}
-
 /// Validate the columns (each of one length, in the order of [`TEAM_COLUMNS`]) and build the
 /// teams, sorted by team id. The first offending value is reported.
 pub fn teams_from_columns(
@@ -109,6 +86,9 @@ pub fn teams_from_columns(
                 "expected the {} columns {:?}",
                 TEAM_COLUMNS.len(),
                 TEAM_COLUMNS
+                    .iter()
+                    .map(|c| c.column.name)
+                    .collect::<Vec<_>>()
             ),
         });
     }
@@ -120,9 +100,8 @@ pub fn teams_from_columns(
             reason: "no robots".into(),
         });
     }
-    let index = |name: &str| TEAM_COLUMNS.iter().position(|c| *c == name).unwrap_or(0);
-    let col = |name: &str| columns[index(name)];
-    for (name, values) in TEAM_COLUMNS.iter().zip(columns) {
+    for (entry, values) in TEAM_COLUMNS.iter().zip(columns) {
+        let name = entry.column.name;
         if values.len() != rows {
             return Err(Error::InvalidSetting {
                 name: "columns",
@@ -131,72 +110,55 @@ pub fn teams_from_columns(
             });
         }
     }
+    let ids = (
+        columns[const { team_column("team") }],
+        columns[const { team_column("robot") }],
+    );
     // Checked before the others, so that later messages can name the team and robot.
-    let who = |row: usize| {
-        format!(
-            " (team {}, robot {})",
-            col("team")[row] as i64,
-            col("robot")[row] as i64
-        )
-    };
-    for (name, values) in TEAM_COLUMNS.iter().zip(columns) {
+    let who = |row: usize| format!(" (team {}, robot {})", ids.0[row] as i64, ids.1[row] as i64);
+    for (entry, values) in TEAM_COLUMNS.iter().zip(columns) {
+        let (field, rule) = (entry.column.name, entry.column.rule);
         for (row, &value) in values.iter().enumerate() {
-            let fail = |reason: &str| {
-                let whose = if matches!(*name, "team" | "robot") {
+            if let Some(reason) = rule.broken(value, settings.dt) {
+                let whose = if entry.level == Level::Id {
                     String::new()
                 } else {
                     who(row)
                 };
-                Err(Error::InvalidValue {
-                    field: name,
+                return Err(Error::InvalidValue {
+                    field,
                     robot: row,
                     value,
                     reason: format!("{reason}{whose}"),
-                })
-            };
-            let finite = value.is_finite() || (*name == "c_m" && value.is_nan());
-            if !finite {
-                return fail("must be finite");
-            }
-            if *name == "team" && !whole(value) {
-                return fail("a team id must be an integer");
-            }
-            if *name == "robot" && !(whole(value) && value >= 0.0) {
-                return fail("a robot index must be an integer >= 0");
-            }
-            if POSITIVE.contains(name) && value <= 0.0 {
-                return fail("must be > 0");
-            }
-            if NON_NEGATIVE.contains(name) && value < 0.0 {
-                return fail("must be >= 0");
-            }
-            if *name == "sigma0" && value != 1.0 && value != 2.0 {
-                return fail("the switching signal must be 1 or 2");
-            }
-            if *name == "c_m" && value <= 0.0 {
-                return fail("c_m of (13) must be > 0 (or NaN for the team bound)");
+                });
             }
         }
     }
 
     let mut groups: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
-    for (row, &id) in col("team").iter().enumerate() {
+    for (row, &id) in ids.0.iter().enumerate() {
         groups.entry(id as i64).or_default().push(row);
     }
     groups
         .into_iter()
-        .map(|(id, rows)| build_team(id, &rows, &col, settings.supervisor, graph))
+        .map(|(id, rows)| build_team(id, &rows, columns, settings.supervisor, graph))
         .collect()
 }
 
 /// One team from its rows (in input order), checked for size, indices and team-level columns.
-fn build_team<'a>(
+fn build_team(
     id: i64,
     rows: &[usize],
-    col: &impl Fn(&str) -> &'a [f64],
+    columns: &[&[f64]],
     kind: SupervisorKind,
     graph: Graph,
 ) -> Result<Team, Error> {
+    // `col!("m")` is the column m, its index a constant (no name is looked up per row)
+    macro_rules! col {
+        ($name:literal) => {
+            columns[const { team_column($name) }]
+        };
+    }
     let n = rows.len();
     let first = rows[0];
     if n < 2 {
@@ -209,7 +171,7 @@ fn build_team<'a>(
     }
     let mut slots: Vec<Option<usize>> = vec![None; n];
     for &row in rows {
-        let r = col("robot")[row];
+        let r = col!("robot")[row];
         let fail = |reason: String| Error::InvalidValue {
             field: "robot",
             robot: row,
@@ -229,8 +191,11 @@ fn build_team<'a>(
         }
         *slot = Some(row);
     }
-    for name in TEAM_LEVEL {
-        let values = col(name);
+    for (entry, values) in TEAM_COLUMNS.iter().zip(columns) {
+        if entry.level != Level::Team {
+            continue;
+        }
+        let name = entry.column.name;
         let reference = values[first];
         for &row in rows {
             let value = values[row];
@@ -249,31 +214,41 @@ fn build_team<'a>(
         }
     }
 
-    let get = |name: &str| col(name)[first];
+    macro_rules! get {
+        ($name:literal) => {
+            col!($name)[first]
+        };
+    }
     let members = slots
         .iter()
         .flatten()
-        .map(|&row| {
-            let at = |name: &str| col(name)[row];
-            Member {
-                row,
-                initial: State::from([at("x0"), at("y0"), at("theta0"), at("v0"), at("w0")]),
-                plant: Plant {
-                    m: at("m"),
-                    inertia: at("inertia"),
-                    d: at("d"),
-                },
-            }
+        .map(|&row| Member {
+            row,
+            initial: State::from(
+                [
+                    col!("x0"),
+                    col!("y0"),
+                    col!("theta0"),
+                    col!("v0"),
+                    col!("w0"),
+                ]
+                .map(|c| c[row]),
+            ),
+            plant: Plant {
+                m: col!("m")[row],
+                inertia: col!("inertia")[row],
+                d: col!("d")[row],
+            },
         })
         .collect();
     let potentials = Potentials {
         graph,
-        k_v: get("k_v"),
-        k_theta: get("k_theta"),
+        k_v: get!("k_v"),
+        k_theta: get!("k_theta"),
     };
-    let theta = [get("theta1"), get("theta2")];
-    let (delta_o, delta_m) = (get("delta_o"), get("delta_m"));
-    let given = get("c_m");
+    let theta = [get!("theta1"), get!("theta2")];
+    let (delta_o, delta_m) = (get!("delta_o"), get!("delta_m"));
+    let given = get!("c_m");
     let c_m = if given.is_nan() {
         let bound = cm_bound_team(&potentials, n, theta, delta_o, delta_m);
         match (bound > 0.0, kind) {
@@ -302,17 +277,17 @@ fn build_team<'a>(
     Ok(Team {
         id,
         members,
-        sigma0: get("sigma0") as u8,
+        sigma0: get!("sigma0") as u8,
         gains: Gains {
-            b: get("b"),
-            b_w: get("b_w"),
-            k_w: get("k_w"),
+            b: get!("b"),
+            b_w: get!("b_w"),
+            k_w: get!("k_w"),
         },
         potentials,
         theta,
         delta_o,
         delta_m,
-        tau_d: get("tau_d"),
+        tau_d: get!("tau_d"),
         c_m,
     })
 }

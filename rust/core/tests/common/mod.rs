@@ -4,19 +4,13 @@
 
 use passwmr_core::{COLUMNS, Robot, Settings, SupervisorKind, robots_from_columns};
 
-/// The default value of every column (as in passwmr._robots.DEFAULTS), x0 = y0 = theta0 = 0.
+/// Every column by name with the core's default (columns.rs); the required ones, the start
+/// x0, y0, theta0, at 0.
 pub fn defaults() -> Vec<(&'static str, f64)> {
-    use std::f64::consts::FRAC_PI_2;
-    const NAN: f64 = f64::NAN;
-    const INFINITY: f64 = f64::INFINITY;
-    #[rustfmt::skip]
-    let values = [
-        0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, FRAC_PI_2, 0.1, 0.01,
-        0.0, NAN, 0.0, 0.0,
-        // the robustness options, off
-        NAN, NAN, NAN, INFINITY, 0.1, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 3.0, 2.0, 20.0,
-    ];
-    COLUMNS.iter().copied().zip(values).collect()
+    COLUMNS
+        .iter()
+        .map(|c| (c.name, c.default.unwrap_or(0.0)))
+        .collect()
 }
 
 pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
@@ -32,11 +26,18 @@ pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
     }
 }
 
-/// Robots from per-robot overrides of the defaults.
+/// Robots from per-robot overrides of the defaults, by column name (a name the core does not
+/// know fails the test rather than being ignored).
 pub fn robots(
     overrides: &[&[(&str, f64)]],
     settings: &Settings,
 ) -> Result<Vec<Robot>, passwmr_core::Error> {
+    for (name, _) in overrides.iter().flat_map(|o| o.iter()) {
+        assert!(
+            COLUMNS.iter().any(|c| c.name == *name),
+            "no input column {name:?}"
+        );
+    }
     let columns: Vec<Vec<f64>> = defaults()
         .iter()
         .map(|(name, default)| {

@@ -5,18 +5,6 @@
 use passwmr_core::team::{Graph, TEAM_COLUMNS, Team, teams_from_columns};
 use passwmr_core::{Error, Settings, SupervisorKind};
 
-/// The default of every team column (as in passwmr.team.TEAM_DEFAULTS); team = robot = 0.
-pub fn default(name: &str) -> f64 {
-    match name {
-        "sigma0" | "m" | "inertia" | "b" | "b_w" | "k_w" | "k_v" | "k_theta" => 1.0,
-        "theta2" => std::f64::consts::FRAC_PI_2,
-        "delta_o" => 0.1,
-        "delta_m" => 0.01,
-        "c_m" => f64::NAN,
-        _ => 0.0,
-    }
-}
-
 pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
     Settings {
         dt,
@@ -33,17 +21,25 @@ pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
 /// One row of the long table: overrides of the defaults.
 pub type Row = Vec<(&'static str, f64)>;
 
-/// The columns of TEAM_COLUMNS for these rows.
+/// The columns of TEAM_COLUMNS for these rows, by name: the core's default where a row does not
+/// set a column (the required ones, team, robot and the start, at 0); the last setting wins.
 pub fn columns(rows: &[Row]) -> Vec<Vec<f64>> {
+    for (name, _) in rows.iter().flatten() {
+        assert!(
+            TEAM_COLUMNS.iter().any(|c| c.column.name == *name),
+            "no team column {name:?}"
+        );
+    }
     TEAM_COLUMNS
         .iter()
-        .map(|name| {
+        .map(|c| {
+            let default = c.column.default.unwrap_or(0.0);
             rows.iter()
                 .map(|row| {
                     row.iter()
                         .rev()
-                        .find(|(n, _)| n == name)
-                        .map_or(default(name), |(_, v)| *v)
+                        .find(|(n, _)| *n == c.column.name)
+                        .map_or(default, |(_, v)| *v)
                 })
                 .collect()
         })
