@@ -51,7 +51,10 @@ def test_switch_log_agrees_with_the_summary_and_is_capped():
     full = passwmr.simulate(robots, t_end=20.0, log_switches=1000)
     counts = full.switches.groupby("robot").size().reindex(range(20), fill_value=0)
     np.testing.assert_array_equal(counts.to_numpy(), full.summary["n_switch"].to_numpy())
-    assert (full.switches["t"] == full.switches["k"] * 1e-3).all()
+    t, k = full.switches["t"], full.switches["k"]
+    assert ((k - 1) * 1e-3 <= t).all() and (t <= k * 1e-3).all()  # located inside step k
+    grid = passwmr.simulate(robots, t_end=20.0, log_switches=1000, switching="grid").switches
+    assert (grid["t"] == grid["k"] * 1e-3).all()  # on the grid: at the step's end
     capped = passwmr.simulate(robots, t_end=20.0, log_switches=2)
     assert capped.switches.groupby("robot")["i"].max().max() <= 2
     pd.testing.assert_frame_equal(capped.summary, full.summary)

@@ -86,6 +86,7 @@ def _fig4() -> Preset:
         "t_end": 25.0,  # 7 s past the 36th switch: long enough to see no further switch
         "supervisor": "dwell",  # "a long enough dwell-time" (Sec. IV); "theorem" gives the same run
         "log_switches": 64,
+        "switching": "grid",  # the sampled-data supervisor: docs/presets.md's numbers are the grid's
     }
     return Preset("fig4", "Fig. 4: theta_1 = 0, theta_2 = pi/2 (36 switches)", robots, settings)
 
@@ -112,6 +113,7 @@ def _fig5() -> Preset:
         "t_end": 15.0,  # 5 s past the 10th switch
         "supervisor": "dwell",  # as fig4
         "log_switches": 64,
+        "switching": "grid",  # as fig4
     }
     return Preset("fig5", "Fig. 5: theta_1 = -pi/2, theta_2 = pi/2 (10 switches)", robots, settings)
 
