@@ -18,7 +18,7 @@ graphs) and "noise" (the robustness-noise sweep's robots, the same SplitMix64 no
     python benchmarks/throughput.py --json out.json  # also write the results
     python benchmarks/throughput.py --switching grid # time passwmr on the grid (default: event)
 
-passwmr is timed with switching="event" (simulate's default) unless --switching grid; the numba
+passwmr is timed with switching="event" unless --switching grid; the numba
 kernel switches on the grid, so every agreement check runs passwmr on the grid.
 
 Every workload ends with a line `summary: workload=NAME key=value ...` (ns per robot-step: medians).

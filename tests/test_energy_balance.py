@@ -41,10 +41,11 @@ def test_fig4_is_trusted_at_fine_steps_and_flagged_at_coarse_ones():
     assert fig4(0.019).n_switch != 36
 
 
-def test_core_and_reference_compute_the_same_balance():
+@pytest.mark.parametrize("switching", ["grid", "event"])
+def test_core_and_reference_compute_the_same_balance(switching):
     robots = random_robots(60, seed=3)
     robots["k_v"] = np.geomspace(1, 1e4, 60)  # up to 100 rad/s: the stiffer ones break the balance
-    kw = dict(dt=2e-2, t_end=8.0, supervisor="dwell")
+    kw = dict(dt=2e-2, t_end=8.0, supervisor="dwell", switching=switching)
     core = passwmr.simulate(robots, **kw).summary
     ref = passwmr.reference.simulate(robots, **kw).summary
     assert (core.status == "inaccurate").any() and (core.status == "ok").any()

@@ -24,7 +24,7 @@ def test_theorem_switch_instants_agree_between_dt_2e_3_and_1e_3():
     # robots of the largest |t_switch(2e-3) - t_switch(1e-3)| <= 1e-5 s (the grid gives dt = 1e-3)
     robots = random_robots(400, 12)
     kw = dict(t_end=10.0, supervisor="theorem", log_switches=10_000)
-    coarse, fine = (passwmr.simulate(robots, dt=dt, **kw) for dt in (2e-3, 1e-3))
+    coarse, fine = (passwmr.simulate(robots, dt=dt, **kw, switching="event") for dt in (2e-3, 1e-3))
     same = coarse.summary.n_switch.to_numpy() == fine.summary.n_switch.to_numpy()
     assert same.mean() >= 0.995
     largest = [np.abs(switch_times(coarse, i) - switch_times(fine, i)).max()
@@ -42,7 +42,7 @@ def test_theorem_switch_instants_agree_between_dt_2e_3_and_1e_3():
 def _errors(robots, quantity, dts, dt_ref, **kw):
     """|quantity(dt) - quantity(dt_ref)| per robot and dt, on robots whose n_switch is the same at
     every dt (a changed count is not an error of an instant)."""
-    runs = [passwmr.simulate(robots, dt=dt, **kw) for dt in (*dts, dt_ref)]
+    runs = [passwmr.simulate(robots, dt=dt, **kw, switching="event") for dt in (*dts, dt_ref)]
     counts = np.array([r.summary.n_switch.to_numpy() for r in runs])
     same = (counts == counts[-1]).all(axis=0)
     values = np.array([quantity(r) for r in runs])[:, same]
@@ -84,7 +84,7 @@ def test_t_enter_converges_at_rk4_order():
 def test_dwell_supervisor_switches_exactly_tau_d_apart():
     robots = random_robots(30, 7)
     robots["tau_d"] = np.full(30, 0.3337)  # not a whole number of steps
-    result = passwmr.simulate(robots, dt=1e-3, t_end=5.0, supervisor="dwell")
+    result = passwmr.simulate(robots, dt=1e-3, t_end=5.0, supervisor="dwell", switching="event")
     log = result.switches
     assert len(log) > 100
     for _, times in log.groupby("robot").t:
@@ -98,7 +98,7 @@ def test_dwell_supervisor_switches_exactly_tau_d_apart():
 
 
 def test_the_energy_balance_holds_across_split_steps():
-    result = passwmr.simulate(random_robots(60, 8), dt=1e-3, t_end=10.0, supervisor="theorem")
+    result = passwmr.simulate(random_robots(60, 8), dt=1e-3, t_end=10.0, supervisor="theorem", switching="event")
     assert result.summary.n_switch.sum() > 30
     assert result.summary.energy_drift.max() < 1e-9
 
@@ -106,7 +106,7 @@ def test_the_energy_balance_holds_across_split_steps():
 @pytest.mark.parametrize("supervisor", ["theorem", "dwell"])
 def test_located_switches_match_the_reference(supervisor):
     robots = random_robots(24, 9)
-    kw = dict(dt=2e-3, t_end=6.0, supervisor=supervisor, record_every=250)
+    kw = dict(dt=2e-3, t_end=6.0, supervisor=supervisor, record_every=250, switching="event")
     core, ref = passwmr.simulate(robots, **kw), reference.simulate(robots, **kw)
     a, b = core.switches, ref.switches
     assert len(a) == len(b) > (5 if supervisor == "theorem" else 50)
@@ -124,7 +124,7 @@ def test_located_switches_match_the_reference(supervisor):
 
 def test_a_robot_s_located_run_does_not_depend_on_its_pack_mates_or_the_threads():
     robots = random_robots(37, 10)  # not a multiple of any pack width
-    kw = dict(dt=2e-3, t_end=8.0, supervisor="theorem", record_every=200)
+    kw = dict(dt=2e-3, t_end=8.0, supervisor="theorem", record_every=200, switching="event")
     whole = passwmr.simulate(robots, threads=2, **kw)
     assert whole.summary.n_switch.sum() > 20
     one = passwmr.simulate(robots, threads=1, **kw)

@@ -39,7 +39,7 @@ def simulate(
     threads: int | None,
     controller: str = "switching",
     world: dict[str, object] | None = None,
-    switching: str = "event",
+    switching: str = "grid",
 ) -> tuple[_Table, _Table, _Table | None]: ...
 def validate(
     columns: _Columns,
@@ -51,7 +51,7 @@ def validate(
     threads: int | None,
     controller: str = "switching",
     world: dict[str, object] | None = None,
-    switching: str = "event",
+    switching: str = "grid",
 ) -> None: ...
 def cm_bound(
     k_v: npt.NDArray[np.float64],

@@ -45,7 +45,7 @@ def simulate(
     threads: int | None = None,
     controller: str = "switching",
     world: SphereWorld | None = None,
-    switching: str = "event",
+    switching: str = "grid",
 ) -> Result:
     """Integrate every robot of `robots` under the control law (6) and the chosen supervisor.
 
@@ -58,9 +58,10 @@ def simulate(
     posture law with an inner velocity loop) instead of the switching law.
     `world=SphereWorld(...)` adds circular obstacles: the navigation potential is then Rimon and
     Koditschek's, and a robot that leaves the free space ends with status "collided".
-    `switching="event"` switches at the instant inside the step where the supervisor's conditions
-    come to hold and takes t_enter at the crossing of the level set; `"grid"` does both at the
-    step's end (a sampled-data supervisor running every dt).
+    `switching="grid"` (the default) switches and takes t_enter at the step's end (a sampled-data
+    supervisor running every dt); `"event"` switches at the instant inside the step where the
+    supervisor's conditions come to hold and takes t_enter at the crossing of the level set
+    (docs/semantics.md, "Switching instants", says why grid is the default for now).
     docs/semantics.md defines every output column and the robustness options (estimates, torque
     limit, sensor noise, sampled-data control); the run takes n_steps = round(t_end/dt) steps, so
     it ends at n_steps*dt, and its limits are in "Limits of a run" there.
@@ -87,7 +88,7 @@ def run_columns(
     threads,
     controller,
     world,
-    switching="event",
+    switching="grid",
 ) -> tuple[dict, dict, dict, dict | None]:
     """`simulate` without its result frames: the input columns (to_columns, compact) and the core's
     summary, switches and trajectory dictionaries of numpy arrays (the status a list of str). The
@@ -109,7 +110,7 @@ def run_columns(
 
 
 def validate_columns(
-    robots, *, dt, t_end, supervisor, log_switches, threads, controller, world, switching="event"
+    robots, *, dt, t_end, supervisor, log_switches, threads, controller, world, switching="grid"
 ) -> None:
     """Refuse what `simulate` would refuse of these robots and settings, without running them (the
     core's own checks: the columns, the settings, the step guard, the bound (15))."""

@@ -337,7 +337,7 @@ def first_true(g, h):
 
 def simulate(robots, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
              log_switches=64, record_every=None, threads=None, controller="switching",
-             world=None, switching="event"):  # fmt: skip
+             world=None, switching="grid"):  # fmt: skip
     """Reference twin of `passwmr.simulate` (threads is accepted and ignored)."""
     columns = to_columns(robots)
     from . import _core
@@ -412,7 +412,7 @@ class _Margins:
 
 
 def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True, log_switches=64,
-         record_every=None, controller="switching", world=None, switching="event"):  # fmt: skip
+         record_every=None, controller="switching", world=None, switching="grid"):  # fmt: skip
     """The batch run on validated columns (from `to_columns`); no validation here."""
     run = _Batch(columns, dt, supervisor, decouple, log_switches, controller, world, switching)
     n_steps = math.floor(t_end / dt + 0.5)

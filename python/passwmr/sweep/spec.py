@@ -22,7 +22,7 @@ It may name [params] and [initial] columns that are not themselves derived.
 (passwmr.SphereWorld; docs/semantics.md, "Obstacles"); it is part of the canonical spec, so a
 directory holding the sweep in another world is refused.
 
-`sweep.switching` ("event", the default, or "grid") is simulate's `switching` for every arm.
+`sweep.switching` ("grid", the default, or "event") is simulate's `switching` for every arm.
 """
 
 from __future__ import annotations
@@ -154,7 +154,7 @@ class Spec:
     heatmap: tuple[str, str] | None = None
     controllers: tuple[str, ...] = ("switching",)
     world: SphereWorld | None = None
-    switching: str = "event"
+    switching: str = "grid"
 
     @property
     def sampled(self) -> list[tuple[str, Distribution]]:
@@ -337,7 +337,7 @@ def parse(text: str, *, default_name: str = "sweep") -> Spec:
             _choice("sweep.controller", c, CONTROLLERS) for c in _listed(sweep, "controller", "switching")
         ),
         world=_world(data["world"]) if "world" in data else None,
-        switching=_choice("sweep.switching", sweep.get("switching", "event"), SWITCHINGS),
+        switching=_choice("sweep.switching", sweep.get("switching", "grid"), SWITCHINGS),
         dt=dt,
         t_end=t_end,
         log_switches=_integer("sweep.log_switches", sweep.get("log_switches", 64), 0, 2**63 - 1),

@@ -199,7 +199,7 @@ fn borrow<'a>(arrays: &'a [PyReadonlyArray1<'_, f64>]) -> PyResult<Vec<&'a [f64]
 
 /// Check the robots' columns and the settings as simulate would, raising InvalidInputError.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads, controller="switching", world=None, switching="event"))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads, controller="switching", world=None, switching="grid"))]
 #[allow(clippy::too_many_arguments)]
 fn validate(
     py: Python<'_>,
@@ -242,7 +242,7 @@ type Tables<'py> = (
 
 /// Run the batch; returns (summary, switches, trajectory or None) as dicts of numpy arrays.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller="switching", world=None, switching="event"))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller="switching", world=None, switching="grid"))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
