@@ -98,7 +98,9 @@ def test_dwell_supervisor_switches_exactly_tau_d_apart():
 
 
 def test_the_energy_balance_holds_across_split_steps():
-    result = passwmr.simulate(random_robots(60, 8), dt=1e-3, t_end=10.0, supervisor="theorem", switching="event")
+    result = passwmr.simulate(
+        random_robots(60, 8), dt=1e-3, t_end=10.0, supervisor="theorem", switching="event"
+    )
     assert result.summary.n_switch.sum() > 30
     assert result.summary.energy_drift.max() < 1e-9
 

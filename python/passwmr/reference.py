@@ -614,8 +614,8 @@ class _Batch:
             x, y, _theta, v, _w = self.first_part(j, tau)
             p_j = self.part(j)
             kappa_seen = self.m_hat[j] * v**2 / 2
-            keep, premise, _ = supervise(True, self.sigma[j], x, y, phi_v(x, y, p_j), kappa_seen, p_j, self.rule,
-                                         self.phi_last[j])  # fmt: skip
+            keep, premise, _ = supervise(True, self.sigma[j], x, y, phi_v(x, y, p_j), kappa_seen, p_j,
+                                         self.rule, self.phi_last[j])  # fmt: skip
             if self.m_hat_differs:  # conditions 1)-2) as they truly held, with the true m
                 premise = (p_j["m"] * v**2 / 2 <= self.kappa_max_true[j]) & (
                     distance_to_m(x, y, self.theta_sigma(j=j), p_j) <= p_j["delta_m"]
