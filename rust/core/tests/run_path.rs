@@ -94,7 +94,9 @@ fn along_a_switching_run_v_energy_falls_by_the_damping_10_and_w_energy_by_its_ow
     // (9): between switches E_w = I w^2/2 + k_w/2 (theta - theta_sigma)^2, dE_w/dt = -b_w w^2.
     let mut overrides = ROBOT.to_vec();
     overrides.push(("tau_d", 0.7));
-    let s = settings(1e-3, 12.0);
+    // on the grid: the check of (9) takes sigma as left at a step to hold over the next steps
+    let mut s = settings(1e-3, 12.0);
+    s.switching = passwmr_core::Switching::Grid;
     let r = common::robot(&overrides, &s);
     let out = run(&r, &s);
     assert!(
