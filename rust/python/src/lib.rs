@@ -11,8 +11,7 @@ use numpy::{IntoPyArray, PyReadonlyArray1};
 use passwmr_core::sphere_world::{Obstacle, World};
 use passwmr_core::{
     COLUMNS, Column, Controller, Error, Outcome, Sample, Settings, SupervisorKind, SwitchRecord,
-    Switching,
-    run_columns, validate_columns,
+    Switching, run_columns, validate_columns,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
