@@ -63,7 +63,7 @@ def test_the_controller_is_an_arm_and_the_baseline_ignores_the_supervisor_list()
     assert spec.n_robots == 6 * 2 * 5
     assert spec.settings(0) == {
         "dt": 2e-3, "t_end": 4.0, "supervisor": "dwell", "decouple": True, "controller": "polar",
-        "world": None,
+        "world": None, "switching": "grid",
     }  # fmt: skip
     assert [spec.arm_name(i) for i in (0, 2)] == ["polar baseline", "switching, theorem, decouple false"]
     assert parse(spec_text('controller = "polar"')).arm_settings == [Arm("none", True, "polar")]

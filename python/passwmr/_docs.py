@@ -83,6 +83,12 @@ world : passwmr.SphereWorld or None, default None
     Circular obstacles: the potential becomes Rimon and Koditschek's navigation function and a
     robot that leaves the free space ends with status "collided". The theorem supervisor then
     needs ``c_m`` given.
+switching : {"grid", "event"}, default "grid"
+    "grid": the supervisor looks at the state at each step's end and switches there, and t_enter
+    is the first step's end inside the level set (a sampled-data supervisor running every dt).
+    "event": the switch happens at the instant inside the step where the supervisor's conditions
+    come to hold, located on the step's cubic Hermite dense output, and t_enter at the crossing
+    of phi_v = delta_o^2. docs/semantics.md, "Switching instants", says why grid is the default.
 
 Returns
 -------
