@@ -4,7 +4,7 @@
 //! ratio of (13). One `Claims` per robot or per team: the run decides when a switch happens and
 //! what it measured there; this is where what it means for the claims is kept.
 
-use crate::run::Status;
+use crate::status::Status;
 
 /// What the claims see of one switch (docs/semantics.md, "Switch log").
 #[derive(Debug, Clone, Copy, PartialEq)]

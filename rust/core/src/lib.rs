@@ -23,6 +23,7 @@ pub mod run;
 pub mod sensor;
 pub mod sphere_world;
 pub mod stability;
+pub mod status;
 pub mod subnormal;
 pub mod supervisor;
 pub mod team;

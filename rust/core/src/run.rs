@@ -26,31 +26,10 @@ use crate::subnormal::flush_subnormals;
 use crate::supervisor::{Decision, PackSupervisor, STRICT_BELOW, SupervisorKind};
 
 pub use crate::balance::ENERGY_TOLERANCE;
+pub use crate::status::Status;
 
 /// How often, in steps, a run looks at the cancel flag.
 const CANCEL_POLL: u64 = 4096;
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Status {
-    Ok,
-    /// The state stopped being finite; the run of this robot stopped there.
-    Diverged,
-    /// The robot left the free space of a sphere world (hit an obstacle or the boundary).
-    Collided,
-    /// The run broke the energy balance beyond [`ENERGY_TOLERANCE`]: its numbers are not to be
-    /// trusted at this dt. The run went on to t_end.
-    Inaccurate,
-}
-
-impl Status {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Status::Ok => "ok",
-            Status::Diverged => "diverged",
-            Status::Collided => "collided",
-            Status::Inaccurate => "inaccurate",
-        }
-    }
-}
 
 /// The summary of one robot's run.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,9 +11,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use nalgebra::DVector;
 
+use crate::claims::{Claims, Switch, premise_slack};
 use crate::params::Settings;
 use crate::real::{Lanes, Real, turn};
-use crate::run::Status;
+use crate::status::Status;
 use crate::subnormal::flush_subnormals;
 use crate::supervisor::{Decision, PackSupervisor};
 use crate::team::control::TeamLaw;
@@ -136,20 +137,13 @@ fn stage<const L: usize>(
     }
 }
 
-/// One team's bookkeeping: what the supervisor did and what Theorem 1's claims measured.
+/// One team's bookkeeping: Theorem 1's claims (the robots' own accumulator, in p_e space), how
+/// the run ended and what it recorded.
 struct Books {
-    n_switch: u64,
-    n_switch_inside: u64,
-    t_last_switch: f64,
-    t_enter: f64,
-    phi_last_outside: f64,
-    phi_decreasing: bool,
-    premise_all: bool,
-    ratio_min: f64,
+    claims: Claims<TeamSwitch>,
     status: Status,
     /// The state where a diverged run stopped.
     stopped_at: Option<DVector<f64>>,
-    switches: Vec<TeamSwitch>,
     trajectory: Vec<TeamSample>,
 }
 
@@ -218,21 +212,12 @@ pub fn run_pack<const L: usize>(
     let mut theta_sigma = Lanes::<L>::from_fn(|i| team(i).theta_sigma(sigma[i]));
     let mut k_last = [0u64; L];
     let phi0 = phi_v(graph, k_v, &s[..n], &s[n..2 * n]);
-    let mut inside: [bool; L] = std::array::from_fn(|i| phi0.0[i] <= supervisor.level[i]);
     let mut done: [bool; L] = std::array::from_fn(|i| i >= live); // padding lanes never report
     let mut books: Vec<Books> = (0..live)
         .map(|i| Books {
-            n_switch: 0,
-            n_switch_inside: 0,
-            t_last_switch: f64::NAN,
-            t_enter: if inside[i] { 0.0 } else { f64::NAN },
-            phi_last_outside: f64::INFINITY,
-            phi_decreasing: true,
-            premise_all: true,
-            ratio_min: f64::NAN,
+            claims: Claims::new(phi0.0[i] <= supervisor.level[i], settings.log_switches),
             status: Status::Ok,
             stopped_at: None,
-            switches: Vec::new(),
             trajectory: Vec::new(),
         })
         .collect();
@@ -269,9 +254,10 @@ pub fn run_pack<const L: usize>(
                 .decide(k - k_last[i], sigma[i], phi.0[i], kappa_v.0[i], dist.0[i])
         });
         let mut attention = false;
-        for i in 0..L {
+        for (i, b) in books.iter().enumerate() {
             let now_inside = phi.0[i] <= supervisor.level[i];
-            attention |= !done[i] & (decisions[i].switch | !finite[i] | (now_inside != inside[i]));
+            let crossed = now_inside != b.claims.inside();
+            attention |= !done[i] & (decisions[i].switch | !finite[i] | crossed);
         }
         let recording = settings.record_every.is_some_and(|e| k % e as u64 == 0);
         if attention || recording {
@@ -287,11 +273,7 @@ pub fn run_pack<const L: usize>(
                     done[i] = true;
                     continue;
                 }
-                let now_inside = phi.0[i] <= supervisor.level[i];
-                if now_inside != inside[i] {
-                    inside[i] = now_inside;
-                    b.t_enter = if now_inside { t } else { f64::NAN };
-                }
+                b.claims.on_step(t, phi.0[i] <= supervisor.level[i]);
                 let decision = decisions[i];
                 if decision.switch {
                     let me = team(i);
@@ -300,29 +282,37 @@ pub fn run_pack<const L: usize>(
                     k_last[i] = k;
                     theta_sigma.0[i] = me.theta_sigma(sigma[i]);
                     (normal.0.0[i], normal.1.0[i]) = normals[i][usize::from(sigma[i] - 1)];
-                    b.n_switch += 1;
-                    b.t_last_switch = t;
-                    b.premise_all &= decision.premise;
                     let ratio = me.dist(&state, sigma[i]) / phi.0[i].sqrt();
-                    if inside[i] {
-                        b.n_switch_inside += 1;
-                    } else {
-                        b.phi_decreasing &= phi.0[i] < b.phi_last_outside;
-                        b.phi_last_outside = phi.0[i];
-                        b.ratio_min = b.ratio_min.min(ratio);
-                    }
-                    if b.switches.len() < settings.log_switches {
-                        b.switches.push(TeamSwitch {
-                            i: b.n_switch,
-                            k,
-                            t,
-                            sigma: sigma[i],
-                            measures: me.measure(&state),
-                            dist: dist.0[i],
-                            ratio,
-                            premise: decision.premise,
-                        });
-                    }
+                    let (level, delta_m) = (supervisor.level[i], supervisor.delta_m[i]);
+                    let at = Switch {
+                        t,
+                        phi: phi.0[i],
+                        ratio,
+                        premise: decision.premise,
+                        kappa_v: kappa_v.0[i],
+                        slack: premise_slack(
+                            kappa_v.0[i],
+                            supervisor.kappa_max[i],
+                            dist.0[i],
+                            delta_m,
+                        ),
+                        rel_to_1: if sigma[i] == 1 {
+                            phi.0[i] / level - 1.0
+                        } else {
+                            f64::INFINITY
+                        },
+                    };
+                    let new_sigma = sigma[i];
+                    b.claims.on_switch(at, |n| TeamSwitch {
+                        i: n,
+                        k,
+                        t,
+                        sigma: new_sigma,
+                        measures: me.measure(&state),
+                        dist: dist.0[i],
+                        ratio,
+                        premise: decision.premise,
+                    });
                 }
                 if recording {
                     b.trajectory
@@ -341,26 +331,26 @@ pub fn run_pack<const L: usize>(
         .map(|(i, b)| {
             let me = team(i);
             let state = b.stopped_at.unwrap_or_else(|| lane_state(&s, i));
-            let ok = b.status == Status::Ok;
+            let (verdict, switches) = b.claims.finish(b.status);
             let outcome = TeamOutcome {
                 measures: me.measure(&state),
                 dist: me.dist(&state, sigma[i]),
                 state,
                 sigma: sigma[i],
-                n_switch: b.n_switch,
-                n_switch_inside: b.n_switch_inside,
-                t_last_switch: b.t_last_switch,
-                t_enter: if ok { b.t_enter } else { f64::NAN },
+                n_switch: verdict.n_switch,
+                n_switch_inside: verdict.n_switch_inside,
+                t_last_switch: verdict.t_last_switch,
+                t_enter: verdict.t_enter,
                 c_m: me.c_m,
                 kappa_max: supervisor.kappa_max[i],
-                phi_decreasing: b.phi_decreasing,
-                premise_all: b.premise_all,
-                ratio_min: b.ratio_min,
+                phi_decreasing: verdict.phi_decreasing,
+                premise_all: verdict.premise_all,
+                ratio_min: verdict.ratio_min,
                 status: b.status,
             };
             TeamRun {
                 outcome,
-                switches: b.switches,
+                switches,
                 trajectory: b.trajectory,
             }
         })

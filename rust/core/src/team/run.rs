@@ -3,7 +3,7 @@
 
 use nalgebra::DVector;
 
-use crate::run::Status;
+use crate::status::Status;
 use crate::team::control::blocks;
 use crate::team::params::Team;
 use crate::team::potentials::{dist_to_t_sigma, p_e_norm, theta_e_norm};
