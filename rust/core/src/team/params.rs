@@ -18,7 +18,9 @@ use crate::model::{Plant, State};
 use crate::params::Settings;
 use crate::supervisor::{Supervisor, SupervisorKind};
 use crate::team::bounds::{cm_bound_team, kappa_max_team};
-use crate::team::potentials::{Graph, Potentials};
+use crate::team::control::blocks;
+use crate::team::potentials::{Graph, Potentials, dist_to_t_sigma, p_e_norm, theta_e_norm};
+use crate::team::run::Measures;
 
 /// One robot of a team: where it came from, its initial state and its plant (2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -308,5 +310,35 @@ impl Team {
             delta_m: self.delta_m,
             n_d: (self.tau_d / dt).round() as u64,
         }
+    }
+}
+
+/// What a team's state measures (team/run.rs's `Measures`).
+impl Team {
+    /// kappa_bar_v of a state.
+    pub fn kappa_v(&self, s: &DVector<f64>) -> f64 {
+        let v = blocks(s)[3];
+        self.members
+            .iter()
+            .zip(v)
+            .map(|(r, &v)| r.plant.kappa_v(v))
+            .sum()
+    }
+
+    pub fn measure(&self, s: &DVector<f64>) -> Measures {
+        let [x, y, theta, _, _] = blocks(s);
+        Measures {
+            p_e_norm: p_e_norm(x, y),
+            theta_e_norm: theta_e_norm(theta),
+            phi_v: self.potentials.phi_v(x, y),
+            phi_w: self.potentials.phi_w(theta),
+            kappa_v: self.kappa_v(s),
+        }
+    }
+
+    /// dist(p_e, T_sigma) in p_e space.
+    pub fn dist(&self, s: &DVector<f64>, sigma: u8) -> f64 {
+        let [x, y, ..] = blocks(s);
+        dist_to_t_sigma(x, y, self.theta_sigma(sigma))
     }
 }

@@ -1,12 +1,10 @@
 //! What a team's run reports: the measurements of Theorem 1's claims in p_e space, the switches
-//! and the trajectory (docs/team.md is the contract); the run itself is team/pack.rs.
+//! and the trajectory (docs/team.md is the contract); the run itself is team/pack.rs, and what a
+//! state measures is `Team::measure` (team/params.rs).
 
 use nalgebra::DVector;
 
 use crate::status::Status;
-use crate::team::control::blocks;
-use crate::team::params::Team;
-use crate::team::potentials::{dist_to_t_sigma, p_e_norm, theta_e_norm};
 
 /// The team-wide quantities of one state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,35 +17,6 @@ pub struct Measures {
     pub phi_w: f64,
     /// kappa_bar_v = sum_k m_k v_k^2 / 2.
     pub kappa_v: f64,
-}
-
-impl Team {
-    /// kappa_bar_v of a state.
-    pub fn kappa_v(&self, s: &DVector<f64>) -> f64 {
-        let v = blocks(s)[3];
-        self.members
-            .iter()
-            .zip(v)
-            .map(|(r, &v)| r.plant.kappa_v(v))
-            .sum()
-    }
-
-    pub fn measure(&self, s: &DVector<f64>) -> Measures {
-        let [x, y, theta, _, _] = blocks(s);
-        Measures {
-            p_e_norm: p_e_norm(x, y),
-            theta_e_norm: theta_e_norm(theta),
-            phi_v: self.potentials.phi_v(x, y),
-            phi_w: self.potentials.phi_w(theta),
-            kappa_v: self.kappa_v(s),
-        }
-    }
-
-    /// dist(p_e, T_sigma) in p_e space.
-    pub fn dist(&self, s: &DVector<f64>, sigma: u8) -> f64 {
-        let [x, y, ..] = blocks(s);
-        dist_to_t_sigma(x, y, self.theta_sigma(sigma))
-    }
 }
 
 /// The summary of one team's run.
