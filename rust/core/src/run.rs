@@ -181,11 +181,23 @@ pub fn run_pack<const L: usize>(
     let x_d = gather(robots, |r| r.potential.x_d);
     let y_d = gather(robots, |r| r.potential.y_d);
     let _flush = flush_subnormals();
-    match &settings.world {
-        None => run_pack_in::<L, _>(Quadratic { k_v, x_d, y_d }, robots, settings, cancel),
-        Some(world) => {
+    // The grid's loop is compiled without the event location's code: carrying it (a step's
+    // start, the locate path) cost grid runs 9-19 % per robot-step (measured against 0.2.0).
+    let located = settings.switching == Switching::Event;
+    match (&settings.world, located) {
+        (None, false) => {
+            run_pack_in::<L, _, false>(Quadratic { k_v, x_d, y_d }, robots, settings, cancel)
+        }
+        (None, true) => {
+            run_pack_in::<L, _, true>(Quadratic { k_v, x_d, y_d }, robots, settings, cancel)
+        }
+        (Some(world), false) => {
             let potential = SphereWorld::new(world, k_v, x_d, y_d);
-            run_pack_in::<L, _>(potential, robots, settings, cancel)
+            run_pack_in::<L, _, false>(potential, robots, settings, cancel)
+        }
+        (Some(world), true) => {
+            let potential = SphereWorld::new(world, k_v, x_d, y_d);
+            run_pack_in::<L, _, true>(potential, robots, settings, cancel)
         }
     }
 }
@@ -839,7 +851,7 @@ impl<const L: usize> Step<L> {
 }
 
 #[inline(always)]
-fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
+fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
     potential: P,
     robots: &[Robot],
     settings: &Settings,
@@ -885,7 +897,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
     // noisy and sampled lanes' supervisor runs on samples: they keep the grid
     let located: [bool; L] = std::array::from_fn(|i| {
         let r = robot(i);
-        settings.switching == Switching::Event && n_c[i] == 0 && !r.sensor.is_noisy()
+        EVENTS && n_c[i] == 0 && !r.sensor.is_noisy()
     });
     let pack = Pack {
         robots,
@@ -962,7 +974,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         let (k1, u1, heading) = drive.first_stage(&s);
         // where a step is split at an event, it is redone from here
         // (an `if`, not bool::then: a closure here would lose the kernel's target features)
-        let start = if pack.events {
+        let start = if EVENTS && pack.events {
             Some(Start {
                 s,
                 k1,
