@@ -182,7 +182,7 @@ pub fn run_pack<const L: usize>(
     let y_d = gather(robots, |r| r.potential.y_d);
     let _flush = flush_subnormals();
     // The grid's loop is compiled without the event location's code: carrying it (a step's
-    // start, the locate path) cost grid runs 9-19 % per robot-step (measured against 0.2.0).
+    // start, the locate path) cost grid runs 16 % per robot-step (measured against 0.2.0).
     let located = settings.switching == Switching::Event;
     match (&settings.world, located) {
         (None, false) => {
