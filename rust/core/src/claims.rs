@@ -26,6 +26,36 @@ pub struct Switch {
     pub rel_to_1: f64,
 }
 
+impl Switch {
+    /// A switch to `sigma` at t, from what a run measured there on the true state: phi_v,
+    /// kappa_v, dist((x, y), M_old), the ratio of (13), and the supervisor's constants.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn measured(
+        t: f64,
+        sigma: u8,
+        (phi, kappa_v, dist, ratio): (f64, f64, f64, f64),
+        premise: bool,
+        kappa_max: f64,
+        delta_m: f64,
+        level: f64,
+    ) -> Self {
+        Self {
+            t,
+            phi,
+            ratio,
+            premise,
+            kappa_v,
+            slack: premise_slack(kappa_v, kappa_max, dist, delta_m),
+            rel_to_1: if sigma == 1 {
+                phi / level - 1.0
+            } else {
+                f64::INFINITY
+            },
+        }
+    }
+}
+
 /// Signed margins of the claims (docs/semantics.md, "Margins"): zero on the claim's boundary,
 /// negative where it failed.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,7 +11,7 @@ use nalgebra::Vector2;
 use crate::actuator::Wheels;
 use crate::balance::Balance;
 use crate::baseline::{PolarGains, PolarLaw};
-use crate::claims::{Claims, Margins, Switch, premise_slack};
+use crate::claims::{Claims, Margins, Switch};
 use crate::control::{ControlLaw, Gains};
 use crate::drive::{Drive, Law, Options};
 use crate::events::{Hermite, Switching, TOLERANCE, crossing, onset};
@@ -184,21 +184,34 @@ pub fn run_pack<const L: usize>(
     // The grid's loop is compiled without the event location's code: carrying it (a step's
     // start, the locate path) cost grid runs 16 % per robot-step (measured against 0.2.0).
     let located = settings.switching == Switching::Event;
-    match (&settings.world, located) {
-        (None, false) => {
-            run_pack_in::<L, _, false>(Quadratic { k_v, x_d, y_d }, robots, settings, cancel)
-        }
-        (None, true) => {
-            run_pack_in::<L, _, true>(Quadratic { k_v, x_d, y_d }, robots, settings, cancel)
-        }
-        (Some(world), false) => {
+    match &settings.world {
+        None => run_rule::<L, _>(
+            Quadratic { k_v, x_d, y_d },
+            located,
+            robots,
+            settings,
+            cancel,
+        ),
+        Some(world) => {
             let potential = SphereWorld::new(world, k_v, x_d, y_d);
-            run_pack_in::<L, _, false>(potential, robots, settings, cancel)
+            run_rule::<L, _>(potential, located, robots, settings, cancel)
         }
-        (Some(world), true) => {
-            let potential = SphereWorld::new(world, k_v, x_d, y_d);
-            run_pack_in::<L, _, true>(potential, robots, settings, cancel)
-        }
+    }
+}
+
+/// run_pack_in's instance for the switching rule.
+#[inline(always)]
+fn run_rule<const L: usize, P: Potential<Lanes<L>>>(
+    potential: P,
+    located: bool,
+    robots: &[Robot],
+    settings: &Settings,
+    cancel: &AtomicBool,
+) -> Option<Vec<RobotRun>> {
+    if located {
+        run_pack_in::<L, P, true>(potential, robots, settings, cancel)
+    } else {
+        run_pack_in::<L, P, false>(potential, robots, settings, cancel)
     }
 }
 
@@ -532,24 +545,15 @@ impl<const L: usize> Step<L> {
         let ratio = dist_new / phi.sqrt();
         let sigma = signal.sigma[i];
         let level = pack.supervisor.level[i];
-        let seen = Switch {
+        let seen = Switch::measured(
             t,
-            phi,
-            ratio,
+            sigma,
+            (phi, kappa_v, dist, ratio),
             premise,
-            kappa_v,
-            slack: premise_slack(
-                kappa_v,
-                pack.kappa_max_true[i],
-                dist,
-                pack.supervisor.delta_m[i],
-            ),
-            rel_to_1: if sigma == 1 {
-                phi / level - 1.0
-            } else {
-                f64::INFINITY
-            },
-        };
+            pack.kappa_max_true[i],
+            pack.supervisor.delta_m[i],
+            level,
+        );
         self.claims[i].on_switch(seen, |n| SwitchRecord {
             i: n,
             k,

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use nalgebra::DVector;
 
-use crate::claims::{Claims, Switch, premise_slack};
+use crate::claims::{Claims, Switch};
 use crate::params::Settings;
 use crate::real::{Lanes, Real, turn};
 use crate::status::Status;
@@ -283,25 +283,15 @@ pub fn run_pack<const L: usize>(
                     theta_sigma.0[i] = me.theta_sigma(sigma[i]);
                     (normal.0.0[i], normal.1.0[i]) = normals[i][usize::from(sigma[i] - 1)];
                     let ratio = me.dist(&state, sigma[i]) / phi.0[i].sqrt();
-                    let (level, delta_m) = (supervisor.level[i], supervisor.delta_m[i]);
-                    let at = Switch {
+                    let at = Switch::measured(
                         t,
-                        phi: phi.0[i],
-                        ratio,
-                        premise: decision.premise,
-                        kappa_v: kappa_v.0[i],
-                        slack: premise_slack(
-                            kappa_v.0[i],
-                            supervisor.kappa_max[i],
-                            dist.0[i],
-                            delta_m,
-                        ),
-                        rel_to_1: if sigma[i] == 1 {
-                            phi.0[i] / level - 1.0
-                        } else {
-                            f64::INFINITY
-                        },
-                    };
+                        sigma[i],
+                        (phi.0[i], kappa_v.0[i], dist.0[i], ratio),
+                        decision.premise,
+                        supervisor.kappa_max[i],
+                        supervisor.delta_m[i],
+                        supervisor.level[i],
+                    );
                     let new_sigma = sigma[i];
                     b.claims.on_switch(at, |n| TeamSwitch {
                         i: n,
