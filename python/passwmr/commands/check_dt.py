@@ -1,4 +1,4 @@
-"""`passwmr check-dt DIR`: rerun a sample of a sweep's robots at dt and dt/2 and say, per arm, what
+"""`passwmr check-dt DIR`: rerun a sample of a sweep's robots (or teams) at dt and dt/2 and say, per arm, what
 the step decides (python/passwmr/sweep/check_dt.py)."""
 
 from __future__ import annotations
@@ -8,10 +8,11 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "check-dt",
         help="rerun a sample of a sweep at dt/2: how much of what it found the step decides",
-        description="Rerun a random sample of a robot sweep's robots (FRACTION of them, at least MINIMUM) "
-        "at the sweep's dt and at dt/2 and print, per arm, the share whose status, n_switch, settled flag "
-        "or any claim flag changes, the largest change of t_enter and the energy drift. The table is "
-        "written to DIR/dt-check.parquet, which passwmr summarize then shows.",
+        description="Rerun a random sample of a sweep's robots, or of a team sweep's teams (FRACTION "
+        "of them, at least MINIMUM) at the sweep's dt and at dt/2 and print, per arm, the share whose "
+        "status, n_switch, settled flag or any claim flag changes, the largest change of t_enter and "
+        "the energy drift. The table is written to DIR/dt-check.parquet, which passwmr summarize then "
+        "shows.",
     )
     p.add_argument("dir", metavar="DIR", help="a directory written by passwmr sweep")
     p.add_argument("--fraction", type=float, default=0.01, help="share of the robots to rerun (default 0.01)")
@@ -30,5 +31,5 @@ def run(args) -> int:
     )
     path = check_dt.write(data, table)
     print(f"dt check of {args.dir} (written to {path}):")
-    print("\n".join(check_dt.text(table)))
+    print("\n".join(check_dt.text(table, "teams" if check_dt.is_team(data) else "robots")))
     return 0

@@ -189,6 +189,14 @@ def team_arm_text(teams: pd.DataFrame, dt: float, t_end: float, *, by_spread: bo
     return lines + _horizon_lines(teams, "team", "teams", dt, t_end)
 
 
+def _dt_check_lines(root, noun: str) -> list[str]:
+    """The dt check's lines, when `passwmr check-dt` has written one beside the dataset."""
+    checked = check_dt.read(root)
+    if checked is None:
+        return []
+    return ["", "dt check (passwmr check-dt):", *check_dt.text(checked, noun)]
+
+
 def summarize_teams(data: TeamDataset) -> str:
     """The text `passwmr summarize DIR` prints for a team sweep."""
     from .distributions import Grid
@@ -210,6 +218,7 @@ def summarize_teams(data: TeamDataset) -> str:
             lines.append("  no teams finished yet")
             continue
         lines.extend(team_arm_text(sub, spec.dt, spec.t_end, by_spread=isinstance(spec.spread, Grid)))
+    lines.extend(_dt_check_lines(data.root, "teams"))
     lines.append("")
     lines.append(
         "entered L is measured at t_end (the theorem's limit is t -> inf)."
@@ -238,11 +247,7 @@ def summarize(data: Dataset | TeamDataset) -> str:
             lines.append("  no robots finished yet")
             continue
         lines.extend(arm_text(sub, spec.dt, spec.t_end))
-    checked = check_dt.read(data.root)
-    if checked is not None:
-        lines.append("")
-        lines.append("dt check (passwmr check-dt):")
-        lines.extend(check_dt.text(checked))
+    lines.extend(_dt_check_lines(data.root, "robots"))
     lines.append("")
     lines.append(
         f"entered L is measured at t_end = {spec.t_end:g} s (the theorem's limit is t -> inf)."

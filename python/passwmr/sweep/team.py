@@ -173,17 +173,21 @@ class Teams:
     ) -> Iterable[Call]:
         """One call of `simulate_team` per arm and run time among teams start..stop-1 (per arm, for one
         step, when probing)."""
-        where, cols = teams(spec, start, stop, design)
-        t_end = np.full(stop - start, spec.dt) if probe else spec.t_end_of(cols["size"])
-        for arm, (graph, supervisor, decouple) in enumerate(spec.arms):
-            for horizon in np.unique(t_end[where.arm == arm]):
-                mask = (where.arm == arm) & (t_end == horizon)
-                long = members(spec, where, cols, mask)
-                settings = {
-                    "graph": graph, "dt": spec.dt, "t_end": float(horizon), "supervisor": supervisor,
-                    "decouple": decouple, "log_switches": 0 if probe else spec.log_switches,
-                }  # fmt: skip
-                yield _call(spec, where, cols, mask, long, settings)
+        return calls_of(spec, *teams(spec, start, stop, design), probe=probe)
+
+
+def calls_of(spec: TeamSpec, where: sampling.Ids, cols: dict, *, probe: bool = False) -> Iterable[Call]:
+    """The calls of `Teams.calls` for the teams `where` (with their columns `cols`), in any order."""
+    t_end = np.full(where.robot.size, spec.dt) if probe else spec.t_end_of(cols["size"])
+    for arm, (graph, supervisor, decouple) in enumerate(spec.arms):
+        for horizon in np.unique(t_end[where.arm == arm]):
+            mask = (where.arm == arm) & (t_end == horizon)
+            long = members(spec, where, cols, mask)
+            settings = {
+                "graph": graph, "dt": spec.dt, "t_end": float(horizon), "supervisor": supervisor,
+                "decouple": decouple, "log_switches": 0 if probe else spec.log_switches,
+            }  # fmt: skip
+            yield _call(spec, where, cols, mask, long, settings)
 
 
 TEAMS = Teams()

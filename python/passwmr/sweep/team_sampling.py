@@ -27,7 +27,12 @@ def ids(spec: TeamSpec, start: int, stop: int) -> sampling.Ids:
     """The design coordinates of teams start..stop-1 (the `robot` field holds the team id)."""
     if not 0 <= start <= stop <= spec.n_teams:
         raise IndexError(f"teams {start}..{stop}: the sweep has {spec.n_teams}")
-    team = np.arange(start, stop, dtype=np.int64)
+    return ids_of(spec, np.arange(start, stop, dtype=np.int64))
+
+
+def ids_of(spec: TeamSpec, team: np.ndarray) -> sampling.Ids:
+    """The design coordinates of the teams `team` (any ids, e.g. a random sample of the sweep)."""
+    team = np.asarray(team, dtype=np.int64)
     arm, rest = team % len(spec.arms), team // len(spec.arms)
     replicate, sample = rest % spec.replicates, rest // spec.replicates
     return sampling.Ids(
@@ -40,7 +45,13 @@ def teams(
     spec: TeamSpec, start: int, stop: int, design: sampling.Design | None = None
 ) -> tuple[sampling.Ids, dict[str, np.ndarray]]:
     """The ids and team-level columns (size, spread, [params], [initial]) of teams start..stop-1."""
-    where = ids(spec, start, stop)
+    return teams_of(spec, ids(spec, start, stop), design)
+
+
+def teams_of(
+    spec: TeamSpec, where: sampling.Ids, design: sampling.Design | None = None
+) -> tuple[sampling.Ids, dict[str, np.ndarray]]:
+    """`where` and the team-level columns of its teams."""
     return where, sampling.columns(spec.design, where, design or sampling.Design(spec.design))
 
 
