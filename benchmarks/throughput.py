@@ -92,7 +92,7 @@ def subset(columns: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
 
 # simulate's `switching` in the timed passwmr runs (--switching). The numba kernel switches on the
 # grid (t_k), so the agreement with it and with numpy is always taken on passwmr's grid runs.
-SWITCHING = "event"
+SWITCHING = "grid"  # simulate's default; main() sets it from --switching
 
 
 def run_passwmr(columns, t_end, threads=None, switching=None):
@@ -651,8 +651,9 @@ def main(argv=None) -> int:
     parser.add_argument("--size", choices=tuple(SIZES), default="full",
                         help="main, team, noise sizes (tiny: one run each; gentle as --quick)")  # fmt: skip
     parser.add_argument("--repeats", type=int, default=3, help="runs per measurement (medians reported)")
-    parser.add_argument("--switching", choices=("event", "grid"), default="event",
-                        help="simulate's switching in the timed runs (agreement: on the grid)")  # fmt: skip
+    parser.add_argument("--switching", choices=("event", "grid"), default="grid",
+                        help="simulate's switching in the timed runs (default: simulate's own, grid; "
+                        "agreement: on the grid)")  # fmt: skip
     parser.add_argument("--rss-child", nargs=2, metavar=("N", "T_END"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     global SWITCHING
