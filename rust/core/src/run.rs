@@ -343,9 +343,6 @@ struct At<'a, const L: usize> {
 /// located lanes, so that a grid pack's step copies nothing.
 struct Start<const L: usize> {
     s: State<Lanes<L>>,
-    k1: State<Lanes<L>>,
-    u1: Vector2<Lanes<L>>,
-    heading: (Lanes<L>, Lanes<L>),
     effort: Lanes<L>,
     dissipated: Lanes<L>,
     /// The balance's largest drift before the step: a split step's drift is the one after it.
@@ -600,13 +597,17 @@ impl<const L: usize> Step<L> {
         }
         let dt = pack.dt;
         let t_prev = (k - 1) as f64 * dt;
+        // The step's first stage again, rather than kept from every step: the drive is as the step
+        // began (its signal changes only below), and a located lane is noiseless and unsampled, so
+        // its lanes come out bit for bit as they did (other lanes' results are not used).
+        let (k1, u1, heading) = drive.first_stage(&start.s);
         // the dense output's end derivative, under the signal the step ran with
         let f_end = drive.eval_with(s, s[THETA].sin_cos());
         let mut split = [false; L];
         let mut tau = [0.0f64; L];
         let mut premise_at = [false; L];
         for i in (0..pack.n).filter(|&i| wanted(i)) {
-            let p = hermite(i, (&start.s, &start.k1), (s, &f_end), dt);
+            let p = hermite(i, (&start.s, &k1), (s, &f_end), dt);
             pieces[i] = Some((t_prev, p));
             if !looks[i].switch {
                 continue;
@@ -662,7 +663,7 @@ impl<const L: usize> Step<L> {
         }
         let h1 = Lanes::from_fn(|i| if split[i] { tau[i] } else { 0.0 });
         let h2 = Lanes::from_fn(|i| if split[i] { dt - tau[i] } else { 0.0 });
-        let (star, lost1) = rk4_step_by(&*drive, &start.s, start.heading, start.k1, h1);
+        let (star, lost1) = rk4_step_by(&*drive, &start.s, heading, k1, h1);
         // a switch at the step's start keeps its state as it is
         let moved: [bool; L] = std::array::from_fn(|i| tau[i] > 0.0);
         let star = State::from_fn(|j, _| Lanes::select(moved, star[j], start.s[j]));
@@ -699,7 +700,7 @@ impl<const L: usize> Step<L> {
             let now_inside = m_star.phi.0[i] <= level;
             if now_inside != self.claims[i].inside() {
                 let t_cross = if now_inside {
-                    let p = hermite(i, (&start.s, &start.k1), (&star, &f_old), tau[i]);
+                    let p = hermite(i, (&start.s, &k1), (&star, &f_old), tau[i]);
                     let phi = |z: State| lane_at(|x, y| pack.potential.phi_v(x, y), i, z[X], z[Y]);
                     t_prev + enter_crossing(&p, |z| phi(z) - level)
                 } else {
@@ -720,7 +721,6 @@ impl<const L: usize> Step<L> {
         drive.theta_sigma = self.signal.theta_sigma;
         let (k1_star, u_star, heading_star) = drive.first_stage(&star);
         let (end, lost2) = rk4_step_by(&*drive, &star, heading_star, k1_star, h2);
-        let u1 = start.u1;
         let u1_square = u1[0] * u1[0] + u1[1] * u1[1];
         let u_star_square = u_star[0] * u_star[0] + u_star[1] * u_star[1];
         let split_effort = start.effort + u1_square * h1 + u_star_square * h2;
@@ -981,9 +981,6 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
         let start = if EVENTS && pack.events {
             Some(Start {
                 s,
-                k1,
-                u1,
-                heading,
                 effort,
                 dissipated: step.balance.dissipated,
                 drift_max: step.balance.drift_max(),
