@@ -44,3 +44,15 @@ def test_every_stored_counterexample_fails_lemma_1_and_nothing_else():
         f"| Lemma 1's conclusion (12): int_{{t_i}}^{{t_j}} b v^2 dt > kappa_v(t_i) | **0 of {len(table)}** |"
         in README
     )
+
+
+def test_the_dt_check_reran_every_stored_counterexample_at_each_dt():
+    checked = pd.read_parquet(STUDY / "dtcheck.parquet")
+    for path in STUDY.glob("rate-*-fails.parquet"):
+        box = path.name.removeprefix("rate-").removesuffix("-fails.parquet")
+        fails = set(pd.read_parquet(path)["simulation"])
+        for divisor, g in checked[checked["box"] == box].groupby("divisor"):
+            assert set(g["simulation"]) == fails, (box, divisor)
+        assert set(checked.loc[checked["box"] == box, "divisor"]) == {1, 2, 4}
+    at_dt = checked[checked["divisor"] == 1]  # at the study's own dt every one still fails
+    assert (~at_dt["phi_decreasing"] & (at_dt["status"] == "ok")).all()

@@ -10,6 +10,7 @@ the default) or, with the suffix "-grid", on the step grid (the sampled-data sup
     python sweeps/falsification/study.py sample BOX [--robots 100000]   # -> rate-BOX.json, cost-BOX.json
     python sweeps/falsification/study.py table  BOX [--seeds 10] [--methods M ...]  # -> table-BOX.parquet
     python sweeps/falsification/study.py audit  BOX [--seeds 10]        # -> audit-BOX.parquet
+    python sweeps/falsification/study.py dtcheck                        # -> dtcheck.parquet
     python sweeps/falsification/study.py report                         # the README's tables, as text
     python sweeps/falsification/study.py figure                         # -> convergence.png, landscape.png
 """
@@ -135,6 +136,53 @@ def audit(box: str, seeds: int) -> pd.DataFrame:
     return frame
 
 
+DT_DIVISORS = (1, 2, 4)  # the counterexamples rerun at dt, dt/2, dt/4 (issue 12's dt check)
+
+
+def dtcheck() -> pd.DataFrame:
+    """Every stored counterexample of the samples (rate-BOX-fails.parquet) simulated again at dt / n
+    for n in DT_DIVISORS, with its box's switching: does it still break phi_decreasing, by how much?"""
+    import passwmr
+    from passwmr._robots import COLUMNS
+    from passwmr.falsify.box import box as box_of
+    from passwmr.sweep.spec import parse
+
+    rows = []
+    for path in sorted(HERE.glob("rate-*-fails.parquet")):
+        name = path.name.removeprefix("rate-").removesuffix("-fails.parquet")
+        fails = pd.read_parquet(path)
+        settings = box_of(parse(spec(name))).settings()
+        for n in DT_DIVISORS:
+            r = passwmr.simulate({k: fails[k].to_numpy() for k in COLUMNS}, **{**settings, "dt": settings["dt"] / n},
+                                 log_switches=4096)  # fmt: skip
+            s = r.summary.reset_index(drop=True)
+            rows += [{"box": name, "simulation": int(sim), "dt": settings["dt"] / n, "divisor": n,
+                      "status": st, "phi_decreasing": bool(ok), "margin": float(m), "n_switch": int(k)}
+                     for sim, st, ok, m, k in zip(fails["simulation"], s["status"], s["phi_decreasing"],
+                                                  s["margin_phi_decreasing"], s["n_switch"], strict=True)]  # fmt: skip
+            print(name, n, int((~s["phi_decreasing"]).sum()), "of", len(s), flush=True)
+    frame = pd.DataFrame(rows)
+    frame.to_parquet(HERE / "dtcheck.parquet")
+    return frame
+
+
+def _dtcheck_lines() -> list[str]:
+    path = HERE / "dtcheck.parquet"
+    if not path.exists():
+        return []
+    t = pd.read_parquet(path)
+    lines = ["", "| box | dt [s] | counterexamples rerun | still phi_v not decreasing | \"ok\" |"
+             " margin: min / median / max |", "|---|---:|---:|---:|---:|---|"]  # fmt: skip
+    for (box, n), g in t.groupby(["box", "divisor"], sort=True):
+        still = g[(g["status"] == "ok") & ~g["phi_decreasing"]]
+        m = g["margin"]
+        lines.append(
+            f"| {box} | {g['dt'].iloc[0]:.2e} | {len(g)} | {len(still)} | {int((g['status'] == 'ok').sum())} |"
+            f" {m.min():+.4f} / {m.median():+.4f} / {m.max():+.4f} |"
+        )
+    return lines
+
+
 def _rate_text(box: str) -> str:
     info = json.loads((HERE / f"rate-{box}.json").read_text())
     fails = info["fails"]["phi_decreasing"]
@@ -196,6 +244,7 @@ def report() -> str:
                     f"| {g['box'].iloc[0]} | {claim} | {len(g)} | {int(g['simulations'].max()):,} |"
                     f" {int(g['counterexamples'].sum())} | {g['least_margin'].min():.3g} |"
                 )
+    lines += _dtcheck_lines()
     return "\n".join(lines)
 
 
@@ -250,7 +299,7 @@ def figure() -> None:
 
 if __name__ == "__main__":
     p = argparse.ArgumentParser()
-    p.add_argument("what", choices=["sample", "table", "audit", "report", "figure"])
+    p.add_argument("what", choices=["sample", "table", "audit", "dtcheck", "report", "figure"])
     p.add_argument("box", nargs="?")
     p.add_argument("--robots", type=int, default=100_000)
     p.add_argument("--seeds", type=int, default=10)
@@ -264,6 +313,8 @@ if __name__ == "__main__":
         table(a.box, a.seeds, a.claim, tuple(a.methods))
     elif a.what == "audit":
         audit(a.box, a.seeds)
+    elif a.what == "dtcheck":
+        dtcheck()
     elif a.what == "report":
         print(report())
     else:
