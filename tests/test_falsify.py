@@ -175,3 +175,49 @@ def test_the_package_face_calls_the_search_and_documents_it():
     assert passwmr.falsify.margins is margins
     for argument in ("claim", "budget", "seed", "spec"):
         assert argument in passwmr.falsify.__doc__
+
+
+def _drive(search, objective, budget):
+    """Run a search generator on a plain function of the unit point; the evaluations to the first
+    point with objective <= 0 (None if none within the budget), and every point evaluated."""
+    used, seen = 0, []
+    for points, _, tell in search:
+        values = [objective(p) for p in points]
+        seen.extend(points)
+        for v in values:
+            used += 1
+            if v <= 0:
+                return used, np.array(seen)
+            if used >= budget:
+                return None, np.array(seen)
+        tell(values)
+
+
+def _linear_limit_state(u, beta=3.719):
+    # reliability's textbook rare event: sum of 8 standard normals / sqrt(8) > beta, P = 1.0e-4
+    from scipy.special import ndtri
+
+    return beta - ndtri(np.clip(u, 1e-12, 1 - 1e-12)).sum() / np.sqrt(len(u))
+
+
+def test_subset_simulation_finds_a_1e4_rare_event_within_1000_evaluations_on_every_seed():
+    from passwmr.falsify.search import random_search
+    from passwmr.falsify.subset import subset_simulation
+
+    subset = [_drive(subset_simulation(8, np.random.default_rng(s), 200), _linear_limit_state, 1000)[0]
+              for s in range(10)]  # fmt: skip
+    rand = [
+        _drive(random_search(8, np.random.default_rng(s)), _linear_limit_state, 1000)[0] for s in range(10)
+    ]
+    assert all(f is not None for f in subset), subset
+    assert sum(f is not None for f in rand) <= 3  # random sampling expects 0.1 of them per seed
+
+
+def test_subset_simulation_starts_from_random_samplings_points_and_finds_the_failure_near_it():
+    first = falsify(NEAR, budget=200, seed=3, method="subset", screen=50, shrink_first=False)
+    rand = falsify(NEAR, budget=50, seed=3, method="random", all=True, shrink_first=False)
+    assert first.found and first.first <= 200
+    levels = first.search["restart"].to_numpy()
+    n = min(50, len(levels))
+    assert (levels[:n] == 0).all() and (np.diff(levels) >= 0).all()  # the levels come in order
+    np.testing.assert_array_equal(first.search["b"].to_numpy()[:n], rand.search["b"].to_numpy()[:n])

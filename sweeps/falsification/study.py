@@ -29,11 +29,8 @@ from passwmr.falsify import CLAIMS, falsify
 
 HERE = Path(__file__).parent
 BUDGETS = (1000, 10000)
-METHODS = (
-    "lines",
-    "cma-es",
-    "random",
-)  # the search (the default method first), its predecessor, the baseline
+# the best search first (the audit's), its predecessors, the baseline
+METHODS = ("subset", "lines", "cma-es", "random")
 AUDIT_BUDGET = 10 * BUDGETS[0]
 
 
@@ -256,7 +253,7 @@ def figure() -> None:
 
     tables = [pd.read_parquet(p) for p in sorted(HERE.glob("table-*.parquet"))]
     fig, axes = plt.subplots(1, len(tables), figsize=(5.5 * len(tables), 4.2), squeeze=False)
-    colors = {"lines": "tab:blue", "cma-es": "tab:orange", "random": "tab:gray"}
+    colors = {"subset": "tab:green", "lines": "tab:blue", "cma-es": "tab:orange", "random": "tab:gray"}
     for ax, t in zip(axes[0], tables, strict=True):
         for method, color in colors.items():
             runs = t[(t["method"] == method) & (t["budget"] == BUDGETS[-1])]

@@ -22,8 +22,9 @@ from .lines import line_search
 from .margins import CLAIMS
 from .search import cma_es, random_search
 from .shrink import shrink
+from .subset import subset_simulation
 
-METHODS = ("cma-es", "random", "lines", "cross-entropy")
+METHODS = ("cma-es", "random", "lines", "cross-entropy", "subset")
 
 
 @dataclass
@@ -127,7 +128,8 @@ def falsify(
         Seed of the search (default 0); the same seed gives the same search.
     method : str
         "cma-es" (default: CMA-ES of the `cmaes` package over the unit box, restarts with doubled
-        population), "lines" (line searches along every coordinate from the best screened robots
+        population), "subset" (subset simulation: nested levels of lower margin, each sampled by
+        Markov chains that stay inside it), "lines" (line searches along every coordinate from the best screened robots
         to the foot of the margin's cliffs, then CMA-ES), "cross-entropy" (a Gaussian refitted to
         the best robots seen) or "random" (the spec's own distributions, batches of 256): the
         baseline. sweeps/falsification/README.md compares them.
@@ -143,6 +145,7 @@ def falsify(
     screen : int, optional
         CMA-ES first evaluates this many random points in one batch (default budget // 4) and
         restarts from the best of them in turn, each a local search; 0: restarts from random points.
+        For "subset", the robots per level (default budget // 5), the first level random points.
     threads : int, optional
         Threads of each batch (default: every core); results do not depend on it.
     out : str or Path, optional
@@ -173,10 +176,15 @@ def falsify(
     seed = integer("seed", seed, 0, 2**63 - 1)
     b = box(spec, supervisor, decouple)
     rng = np.random.default_rng([seed, 0x5EED])
-    screen = budget // 4 if screen is None else integer("screen", screen, 0, budget)
+    if screen is None:  # subset simulation's levels hold a fifth of the budget: 4-5 levels
+        screen = budget // 5 if method == "subset" else budget // 4
+    else:
+        screen = integer("screen", screen, 0, budget)
     if popsize is not None:
         popsize = integer("popsize", popsize, 2, 10**6)
-    if method == "cross-entropy":
+    if method == "subset":
+        search = subset_simulation(b.dim, rng, screen)
+    elif method == "cross-entropy":
         search = cross_entropy(b.dim, rng, screen)
     elif method == "lines":
         search = line_search(b.dim, rng, screen, then=lambda: cma_es(b.dim, rng, popsize, 0))
