@@ -150,13 +150,15 @@ def dtcheck() -> pd.DataFrame:
         fails = pd.read_parquet(path)
         settings = box_of(parse(spec(name))).settings()
         for n in DT_DIVISORS:
-            r = passwmr.simulate({k: fails[k].to_numpy() for k in COLUMNS}, **{**settings, "dt": settings["dt"] / n},
-                                 log_switches=4096)  # fmt: skip
+            inputs = {k: fails[k].to_numpy() for k in COLUMNS}
+            r = passwmr.simulate(inputs, **{**settings, "dt": settings["dt"] / n}, log_switches=4096)
             s = r.summary.reset_index(drop=True)
-            rows += [{"box": name, "simulation": int(sim), "dt": settings["dt"] / n, "divisor": n,
-                      "status": st, "phi_decreasing": bool(ok), "margin": float(m), "n_switch": int(k)}
-                     for sim, st, ok, m, k in zip(fails["simulation"], s["status"], s["phi_decreasing"],
-                                                  s["margin_phi_decreasing"], s["n_switch"], strict=True)]  # fmt: skip
+            for j, sim in enumerate(fails["simulation"]):
+                rows.append({"box": name, "simulation": int(sim), "dt": settings["dt"] / n, "divisor": n,
+                             "status": s["status"].iloc[j],
+                             "phi_decreasing": bool(s["phi_decreasing"].iloc[j]),
+                             "margin": float(s["margin_phi_decreasing"].iloc[j]),
+                             "n_switch": int(s["n_switch"].iloc[j])})  # fmt: skip
             print(name, n, int((~s["phi_decreasing"]).sum()), "of", len(s), flush=True)
     frame = pd.DataFrame(rows)
     frame.to_parquet(HERE / "dtcheck.parquet")
@@ -170,11 +172,11 @@ def _dtcheck_lines() -> list[str]:
     t = pd.read_parquet(path)
     lines = ["", "| box | dt [s] | counterexamples rerun | still phi_v not decreasing | \"ok\" |"
              " margin: min / median / max |", "|---|---:|---:|---:|---:|---|"]  # fmt: skip
-    for (box, n), g in t.groupby(["box", "divisor"], sort=True):
+    for (box, _), g in t.groupby(["box", "divisor"], sort=True):
         still = g[(g["status"] == "ok") & ~g["phi_decreasing"]]
         m = g["margin"]
         lines.append(
-            f"| {box} | {g['dt'].iloc[0]:.2e} | {len(g)} | {len(still)} | {int((g['status'] == 'ok').sum())} |"
+            f"| {box} | {g['dt'].iloc[0]:.2e} | {len(g)} | {len(still)} | {(g['status'] == 'ok').sum()} |"
             f" {m.min():+.4f} / {m.median():+.4f} / {m.max():+.4f} |"
         )
     return lines

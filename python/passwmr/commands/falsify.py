@@ -19,7 +19,7 @@ def register(subparsers) -> None:
         "per violating robot: every input column of simulate, so that passwmr.simulate of the row "
         "reproduces it), DIR/search.parquet (every robot evaluated) and DIR/shrunk.parquet. Exit status 0 "
         "when a counterexample was found, 1 when none within the budget, 2 on an error. Needs the "
-        "package cmaes (pip install cmaes).",
+        "package cmaes (pip install cmaes) for cma-es and lines.",
     )
     p.add_argument("spec", metavar="SPEC", help="a sweep spec (TOML)")
     p.add_argument("--claim", default="phi_decreasing", choices=list(CLAIMS),
@@ -29,8 +29,8 @@ def register(subparsers) -> None:
     p.add_argument("--out", metavar="DIR", default=None, help="directory for the parquet files")
     p.add_argument("--all", action="store_true", help="keep searching after the first counterexample")
     p.add_argument("--method", default="cma-es", choices=list(METHODS),
-                   help="cma-es (default), lines, cross-entropy, or random: the spec's own distributions,"
-                        " the baseline")  # fmt: skip
+                   help="cma-es (default), subset (subset simulation), lines, cross-entropy, or random:"
+                        " the spec's own distributions, the baseline")  # fmt: skip
     p.add_argument("--supervisor", default=None, help="the arm to search, if the spec runs several")
     p.add_argument("--decouple", default=None, choices=["true", "false"], help="the arm's decoupling")
     p.add_argument("--no-shrink", action="store_true", help="do not look for a simpler counterexample")

@@ -66,9 +66,18 @@ def line_search(
     points = rng.uniform(0.0, 1.0, (max(screen, 1), dim))
     values: list[float] = []
     yield points, 0, values.extend
+    yield from lines_from(points, np.asarray(values, dtype=float), then)
+
+
+def lines_from(
+    points: np.ndarray, values: np.ndarray, then: Callable[[], Iterator]
+) -> Iterator[tuple[np.ndarray, int, Callable]]:
+    """The lines from the STARTS lowest of `points` (objectives `values`, already evaluated), then
+    the generations of `then()`; restarts numbered from 1 as in line_search."""
+    dim = points.shape[1]
     order = np.argsort(values, kind="stable")[:STARTS]
     lines = [
-        _Line(points[i].copy(), values[i], sign * np.eye(dim)[axis], STEP, rank + 1)
+        _Line(points[i].copy(), float(values[i]), sign * np.eye(dim)[axis], STEP, rank + 1)
         for rank, i in enumerate(order)
         for axis in range(dim)
         for sign in (1.0, -1.0)

@@ -18,7 +18,7 @@ from ..sweep.spec import Spec, parse, parse_file
 from .box import Box, box
 from .crossentropy import cross_entropy
 from .evaluate import evaluate, evaluate_columns
-from .lines import line_search
+from .lines import line_search, lines_from
 from .margins import CLAIMS
 from .search import cma_es, random_search
 from .shrink import shrink
@@ -129,10 +129,11 @@ def falsify(
     method : str
         "cma-es" (default: CMA-ES of the `cmaes` package over the unit box, restarts with doubled
         population), "subset" (subset simulation: nested levels of lower margin, each sampled by
-        Markov chains that stay inside it), "lines" (line searches along every coordinate from the best screened robots
-        to the foot of the margin's cliffs, then CMA-ES), "cross-entropy" (a Gaussian refitted to
-        the best robots seen) or "random" (the spec's own distributions, batches of 256): the
-        baseline. sweeps/falsification/README.md compares them.
+        Markov chains that stay inside it; after 3 levels, the line searches of "lines" from the
+        lowest robots seen, then CMA-ES), "lines" (line searches along every coordinate from the
+        best screened robots to the foot of the margin's cliffs, then CMA-ES), "cross-entropy" (a
+        Gaussian refitted to the best robots seen) or "random" (the spec's own distributions,
+        batches of 256): the baseline. sweeps/falsification/README.md compares them.
     all : bool
         Keep searching after the first counterexample, to the budget (default False: stop there).
     shrink_first : bool
@@ -176,14 +177,18 @@ def falsify(
     seed = integer("seed", seed, 0, 2**63 - 1)
     b = box(spec, supervisor, decouple)
     rng = np.random.default_rng([seed, 0x5EED])
-    if screen is None:  # subset simulation's levels hold a fifth of the budget: 4-5 levels
+    if screen is None:  # subset simulation: 3 levels of a fifth of the budget, then lines
         screen = budget // 5 if method == "subset" else budget // 4
     else:
         screen = integer("screen", screen, 0, budget)
     if popsize is not None:
         popsize = integer("popsize", popsize, 2, 10**6)
     if method == "subset":
-        search = subset_simulation(b.dim, rng, screen)
+
+        def walk(u, f):  # after the levels: lines from the lowest robots seen, then CMA-ES
+            return lines_from(u, f, lambda: cma_es(b.dim, rng, popsize, 0))
+
+        search = subset_simulation(b.dim, rng, screen, then=walk)
     elif method == "cross-entropy":
         search = cross_entropy(b.dim, rng, screen)
     elif method == "lines":
