@@ -2,10 +2,11 @@
 unit box: sample a Gaussian, refit it to the elite (the lowest objectives seen so far), repeat.
 
 Theorem 1's failures are rare and scattered (sweeps/falsification/README.md), but they gather in
-a corner of each box (high b_w and k_w, low b): a distribution fitted to the robots of smallest
-margin learns that corner from a random screen and then samples it densely, where a local search
-from one screened robot (CMA-ES's restarts, or lines.py) sees only its own tooth of the margin's
-sawtooth. Each generation is one batch through the core.
+a corner of each box (high b_w and k_w, low b): the hope was that a distribution fitted to the
+robots of smallest margin learns that corner from a random screen and then samples it densely. It
+does not (1 of 10 seeds at 1,000): the low tail of the margin is spread over the box (of box-b's
+lowest 1 % among 20,000 random robots, 11 % lie in the corner, 4.8 % of the box). Each generation
+is one batch through the core.
 """
 
 from __future__ import annotations
