@@ -28,8 +28,8 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
     p.add_argument("--out", metavar="DIR", default=None, help="directory for the parquet files")
     p.add_argument("--all", action="store_true", help="keep searching after the first counterexample")
-    p.add_argument("--method", default="cma-es", choices=list(METHODS),
-                   help="cma-es (default), subset (subset simulation), lines, cross-entropy, or random:"
+    p.add_argument("--method", default="subset", choices=list(METHODS),
+                   help="subset (subset simulation, the default), cma-es, lines, cross-entropy, or random:"
                         " the spec's own distributions, the baseline")  # fmt: skip
     p.add_argument("--supervisor", default=None, help="the arm to search, if the spec runs several")
     p.add_argument("--decouple", default=None, choices=["true", "false"], help="the arm's decoupling")

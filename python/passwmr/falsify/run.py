@@ -95,7 +95,7 @@ def falsify(
     claim: str = "phi_decreasing",
     budget: int = 1000,
     seed: int = 0,
-    method: str = "cma-es",
+    method: str = "subset",
     all: bool = False,
     shrink_first: bool = True,
     supervisor: str | None = None,
@@ -127,10 +127,11 @@ def falsify(
     seed : int
         Seed of the search (default 0); the same seed gives the same search.
     method : str
-        "cma-es" (default: CMA-ES of the `cmaes` package over the unit box, restarts with doubled
-        population), "subset" (subset simulation: nested levels of lower margin, each sampled by
+        "subset" (default: subset simulation, nested levels of lower margin, each sampled by
         Markov chains that stay inside it; after 3 levels, the line searches of "lines" from the
-        lowest robots seen, then CMA-ES), "lines" (line searches along every coordinate from the
+        lowest robots seen, then CMA-ES; the best at a budget of 1,000 in the falsification study),
+        "cma-es" (CMA-ES of the `cmaes` package over the unit box, restarts with doubled
+        population), "lines" (line searches along every coordinate from the
         best screened robots to the foot of the margin's cliffs, then CMA-ES), "cross-entropy" (a
         Gaussian refitted to the best robots seen) or "random" (the spec's own distributions,
         batches of 256): the baseline. sweeps/falsification/README.md compares them.
