@@ -41,7 +41,7 @@ def _robot_runs(data: Dataset, ids: np.ndarray, dt: float, threads) -> pd.DataFr
     from .._simulate import simulate
 
     spec = data.spec
-    arms = sampling.ids(spec, 0, spec.n_robots).arm[ids]
+    arms = np.concatenate([sampling.ids(spec, int(i), int(i) + 1).arm for i in ids])
     frames = []
     for arm in np.unique(arms):
         mine = ids[arms == arm]
