@@ -16,17 +16,21 @@ from passwmr.sweep import spec
 
 def test_the_spec_parser_lists_the_cores_names():
     assert spec.CONTROLLERS == tuple(_core.CONTROLLERS) == ("switching", "polar")
-    assert spec.SUPERVISORS == tuple(_core.SUPERVISORS) == ("theorem", "dwell")
+    assert spec.SUPERVISORS == tuple(_core.SUPERVISORS) == ("theorem", "dwell", "rotating")
 
 
 @pytest.mark.parametrize("supervisor", _core.SUPERVISORS)
 @pytest.mark.parametrize("controller", _core.CONTROLLERS)
 def test_every_named_pair_runs_alike_in_the_core_and_the_reference(controller, supervisor):
-    robots = random_robots(12, seed=3)
+    robots = {**random_robots(12, seed=3), "omega_r": 2.0}  # the rotating supervisor's rate
     kw = dict(dt=2e-3, t_end=4.0, supervisor=supervisor, controller=controller)
     core, ref = passwmr.simulate(robots, **kw).summary, reference.simulate(robots, **kw).summary
     np.testing.assert_array_equal(core["n_switch"], ref["n_switch"])
-    if controller == "switching":
+    np.testing.assert_array_equal(core["n_stop"], ref["n_stop"])
+    if supervisor == "rotating" and controller == "switching":
+        assert core["n_switch"].sum() == 0, "the rotating supervisor turns theta_ref instead"
+        assert (core["theta_ref"] != robots["theta1"]).any()
+    elif controller == "switching":
         assert core["n_switch"].sum() > 0, "the switching law must switch here"
     else:
         assert core["n_switch"].sum() == 0, "the baseline runs no supervisor"

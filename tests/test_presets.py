@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import passwmr
-from passwmr import presets, rotating
+from passwmr import presets, reference, rotating
 from passwmr.cli import main
 
 IMPLEMENTATIONS = ("core", "reference")
@@ -129,16 +129,18 @@ def test_counts_hold_for_other_steps_and_for_the_theorem_supervisor(name):
         assert abs(other.summary["t_enter"].iloc[0] - run(name).summary["t_enter"].iloc[0]) <= 2e-3
 
 
-def test_rotating_enters_sooner_than_fig5_with_no_jump():
+@pytest.mark.parametrize("impl", IMPLEMENTATIONS)
+def test_rotating_enters_sooner_than_fig5_with_no_jump(impl):
     p, fig5 = presets.get("rotating"), run("fig5")
-    assert p.robots == presets.get("fig5").robots  # the same robot, gains and start
-    result = run("rotating", record_every=10)
+    same = {k: v for k, v in p.robots.items() if k != "omega_r"}
+    assert same == presets.get("fig5").robots  # the same robot, gains and start
+    result = run("rotating", impl, record_every=10)
     s, tr = result.summary.iloc[0], result.trajectory
     delta_o2 = p.robots["delta_o"] ** 2
     t_fig5 = fig5.summary["t_enter"].iloc[0]
     assert s["status"] == "ok" and s["t_enter"] < 0.7 * t_fig5  # measured 5.57 s against 9.13 s
     # theta_ref never jumps: it moves at most omega_r * dt per step, and turns more than 2 pi
-    assert np.abs(np.diff(tr["theta_ref"])).max() <= p.settings["omega_r"] * 10 * p.settings["dt"] + 1e-12
+    assert np.abs(np.diff(tr["theta_ref"])).max() <= p.robots["omega_r"] * 10 * p.settings["dt"] + 1e-12
     assert s["theta_ref"] - p.robots["theta1"] > 2 * math.pi
     # it halts once, at theta_1 + 2 pi n, inside L; theta follows and the robot stays in L
     turns = (s["theta_ref"] - p.robots["theta1"]) / (2 * math.pi)
@@ -153,29 +155,31 @@ def test_rotating_decays_at_the_quasi_static_rate():
     tr = run("rotating", record_every=10).trajectory
     window = (tr["t"] >= 1.0) & (tr["t"] <= 4.5)
     slope = np.polyfit(tr.loc[window, "t"], np.log(tr.loc[window, "phi"]), 1)[0]
-    expected = -2 * p.robots["b"] * p.settings["omega_r"] ** 2 / p.robots["k_v"]
+    expected = -2 * p.robots["b"] * p.robots["omega_r"] ** 2 / p.robots["k_v"]
     assert slope == pytest.approx(expected, rel=0.02)
 
 
-def test_rotating_is_the_core_when_theta_ref_stands_still():
-    """A robot that starts in L, heading theta_1 with sigma = 1, never switches and never turns."""
-    robots = {**presets.get("fig5").robots, "x0": 0.05, "y0": 0.03, "theta0": -1.0, "w0": 0.5}
-    core = passwmr.simulate(robots, t_end=2.0, supervisor="dwell", record_every=20)
-    rot = rotating.simulate(robots, omega_r=3.0, t_end=2.0, record_every=20)
-    assert core.summary["n_switch"].iloc[0] == 0 and rot.summary["n_stop"].iloc[0] == 0
-    for c in ("x", "y", "theta", "v", "w"):
-        np.testing.assert_allclose(rot.trajectory[c], core.trajectory[c], rtol=1e-10, atol=1e-12)
+@pytest.mark.parametrize("impl", IMPLEMENTATIONS)
+def test_rotating_is_the_dwell_run_when_theta_ref_stands_still(impl):
+    """A robot that starts in L, heading theta_1 with sigma = 1, never switches and never turns: the
+    halt is armed on theta_1 itself at t = 0 (one halt, at t = 0)."""
+    robots = {**presets.get("rotating").robots, "x0": 0.05, "y0": 0.03, "theta0": -1.0, "w0": 0.5}
+    simulate = reference.simulate if impl == "reference" else passwmr.simulate
+    dwell = simulate(robots, t_end=2.0, supervisor="dwell", record_every=20)
+    rot = simulate(robots, t_end=2.0, supervisor="rotating", record_every=20)
+    assert dwell.summary["n_switch"].iloc[0] == 0
+    assert (rot.summary["n_stop"].iloc[0], rot.summary["t_stop"].iloc[0]) == (1, 0.0)
+    for c in ("x", "y", "theta", "v", "w"):  # the same floating-point operations: bit for bit
+        np.testing.assert_array_equal(rot.trajectory[c], dwell.trajectory[c])
     assert (rot.trajectory["theta_ref"] == robots["theta1"]).all()
 
 
-def test_next_turn_and_theta_ref_at():
+def test_next_turn_and_the_clipped_ramp():
     t1 = -math.pi / 2
     assert rotating.next_turn(t1 + 6 * math.pi - 0.1, t1, 1.0) == pytest.approx(t1 + 6 * math.pi)
     assert rotating.next_turn(t1 - 0.1, t1, -2.0) == pytest.approx(t1 - 2 * math.pi)
-    assert rotating.theta_ref_at(0.0, 2.0, 0.5, 1.0) == 0.5
-    assert rotating.theta_ref_at(0.0, -2.0, -np.inf, 1.0) == -2.0
-    with pytest.raises(passwmr.InvalidInputError, match=r"omega_r\[1\] = 0.0"):
-        rotating.simulate({"x0": 1.0, "y0": 0.0, "theta0": 0.0}, omega_r=[1.0, 0.0], t_end=0.1)
+    assert rotating.clipped(0.0, 2.0, 1.0, 0.5) == 0.5
+    assert rotating.clipped(0.0, -2.0, 1.0, -np.inf) == -2.0
 
 
 def test_figure_command_writes_the_cm_bound_png(tmp_path):

@@ -32,11 +32,13 @@ t_end : float, default 30.0
     Horizon [s]. ``t_enter``, ``n_switch`` and the claims are measured up to t_end: a robot not
     yet in the level set at t_end is censored, not a counter-example to Theorem 1 (whose limit is
     t -> inf).
-supervisor : {"theorem", "dwell"}, default "theorem"
+supervisor : {"theorem", "dwell", "rotating"}, default "theorem"
     "theorem": switch when conditions 1)-3) of Theorem 1 hold and tau_d has passed since the last
     switch; refuses a robot whose bound (15) is not > 0 unless ``c_m`` is given. "dwell": switch
     on condition 3) and the dwell alone, as in the paper's simulations. Under "dwell" a tau_d
-    below one step switches at every step.
+    below one step switches at every step. "rotating": no switch; the spring reference theta_ref
+    turns at the robot's ``omega_r`` until (x, y) is in L, then on to the next theta1 + 2 pi n and
+    halts there (the rotating submanifold of Sec. IV; docs: "The rotating supervisor").
 decouple : bool, default True
     Whether (6) cancels the Coriolis terms (its m d w^2 and m d w v terms). False runs the
     coupled loop outside Theorem 1 (which assumes decoupled (8)-(9)); it changes nothing where d = 0.

@@ -13,14 +13,20 @@ SUMMARY_OUTPUTS = (
     "x", "y", "theta", "v", "w", "sigma", "phi", "kappa_v", "n_switch", "n_switch_inside",
     "t_last_switch", "t_enter", "c_m", "kappa_max", "phi_decreasing", "premise_all", "ratio_min",
     "effort", "energy_drift", "t_inaccurate", "margin_phi_decreasing", "margin_at_most_one_inside",
-    "margin_premise", "margin_entered", "margin_ratio", "status",
+    "margin_premise", "margin_entered", "margin_ratio", "theta_ref", "n_stop", "t_stop", "status",
 )  # fmt: skip
 SWITCH_COLUMNS = (
     "robot", "i", "k", "t", "sigma", "x", "y", "phi", "kappa_v", "dist", "ratio", "premise",
 )  # fmt: skip
 TRAJECTORY_COLUMNS = (
-    "robot", "k", "t", "x", "y", "theta", "v", "w", "sigma", "phi", "kappa_v",
+    "robot", "k", "t", "x", "y", "theta", "v", "w", "sigma", "phi", "kappa_v", "theta_ref",
 )  # fmt: skip
+
+
+def turning(trajectory: pd.DataFrame) -> bool:
+    """Whether the spring reference turned (the rotating supervisor) rather than switched: it took
+    more values than the two angles theta_1 and theta_2."""
+    return bool(trajectory["theta_ref"].nunique() > 2)
 
 
 @dataclass(frozen=True)

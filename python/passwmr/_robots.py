@@ -53,6 +53,7 @@ DEFAULTS: dict[str, float] = {
     "k_alpha": 3.0,
     "k_beta": 2.0,
     "k_inner": 20.0,
+    "omega_r": math.nan,  # theta_ref's turning rate, supervisor="rotating"; NaN: none
 }
 
 COLUMNS: tuple[str, ...] = REQUIRED + tuple(DEFAULTS)

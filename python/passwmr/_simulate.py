@@ -50,7 +50,9 @@ def simulate(
     `robots` is a DataFrame, or a mapping of column to a scalar or a 1-D array (scalars
     broadcast); see `passwmr.COLUMNS` and `passwmr.DEFAULTS`. A DataFrame's index is the index
     of the summary. `supervisor` is "theorem" (conditions 1)-3) of Theorem 1 plus the dwell tau_d)
-    or "dwell" (condition 3) and the dwell, as in the paper's simulations). `threads=None` uses
+    or "dwell" (condition 3) and the dwell, as in the paper's simulations), or "rotating" (no
+    switch: theta_ref turns at the column omega_r until in L, then halts on theta1 + 2 pi n; the
+    rotating submanifold of Sec. IV). `threads=None` uses
     every core; the results do not depend on it. `controller="polar"` runs the baseline (a polar
     posture law with an inner velocity loop) instead of the switching law.
     `world=SphereWorld(...)` adds circular obstacles: the navigation potential is then Rimon and

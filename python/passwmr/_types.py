@@ -18,8 +18,7 @@ Bound: TypeAlias = float | npt.NDArray[np.float64]
 
 if TYPE_CHECKING:  # the results import this module's neighbours: named for the checker only
     from ._result import Result
-    from .rotating import RotatingResult
     from .team import TeamResult
 
     # What the plots draw: any result with a trajectory.
-    AnyResult: TypeAlias = Result | TeamResult | RotatingResult
+    AnyResult: TypeAlias = Result | TeamResult

@@ -27,7 +27,7 @@ _IDS = {
                   "and arm of one draw and replicate starts from the same state (paired comparisons)"),
     "arm": ("", "the arm, an index into the spec's (supervisor, decouple, controller) settings "
             "(teams: (graph, supervisor, decouple)); robots of one sample and replicate differ only in it"),
-    "supervisor": ("", '"theorem", "dwell", or "none" for the polar baseline'),
+    "supervisor": ("", '"theorem", "dwell", "rotating", or "none" for the polar baseline'),
     "decouple": ("", "whether the control cancels the Coriolis terms (the decoupling term of (6))"),
     "controller": ("", '"switching" (the law (6)) or "polar" (the baseline)'),
     "graph": ("", '"chain" or "complete": the coupling of the team potentials'),
@@ -69,6 +69,8 @@ _INPUTS = {
     "t_c": ("s", "control period of the sampled-data controller (0: continuous)"),
     "k_rho": ("1/s", "baseline gain"), "k_alpha": ("1/s", "baseline gain"), "k_beta": ("", "baseline gain"),
     "k_inner": ("1/s", "baseline inner velocity-loop gain"),
+    "omega_r": ("rad/s", 'turning rate of theta_ref under supervisor "rotating", either sign (NaN: none; '
+                "the switching supervisors do not read it)"),
     "n": ("", "team size"), "spread": ("m", "the team's initial spread (the sweep's [team] spread)"),
     "t_end": ("s", "the team's horizon: sweep.t_end * (n/2)^t_end_power"),
     "p_e_norm0": ("m", "||p_e|| at t = 0"), "phi_v0": ("J", "phi_bar_v at t = 0"),
@@ -101,6 +103,10 @@ _OUTPUTS = {
                        "premise_all fails; inf with no switch, NaN where kappa_max is NaN"),
     "margin_entered": ("", "1 - phi/delta_o^2 at t_end: < 0 outside L"),
     "margin_ratio": ("", "ratio_min/c_m - 1: < 0 where (13) failed at a switch outside L; inf with none"),
+    "theta_ref": ("rad", "the spring reference of (6) (final, or at a recorded step): theta_sigma, or the "
+                  "rotating supervisor's theta_ref(t) (not wrapped)"),
+    "n_stop": ("", "how often theta_ref halted on theta1 + 2 pi n (rotating supervisor; 0 otherwise)"),
+    "t_stop": ("s", "the instant theta_ref last halted, if it stands halted at t_end (NaN otherwise)"),
     "status": ("", '"ok", "diverged" (a state stopped being finite), "collided" (left the free space) or '
                '"inaccurate" (broke the energy balance; the run went on)'),
     "cm_bound": ("m/sqrt(J)", "the bound (15) for the geometry, whatever c_m was used (NaN in a sphere world "

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ._result import turning
 from .errors import InvalidInputError
 from .figures import _style, plane
 from .figures.series import plot_series
@@ -166,7 +167,7 @@ def series(result: AnyResult, robot: int = 0, *, title: str | None = None) -> Fi
     with _style.style():
         title = title or _title(row, robot, switches)
         return plot_series(traj, switches, row, t_enter=row["t_enter"], kappa_max=row.get("kappa_max"),
-                           title=title, rotating="theta_ref" in traj)  # fmt: skip
+                           title=title, rotating=turning(traj))  # fmt: skip
 
 
 def quantiles(result: AnyResult, column: str = "phi", *, q: Sequence[float] = QUANTILES,

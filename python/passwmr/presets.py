@@ -2,9 +2,8 @@
 
 The paper gives no parameter values. These were found with passwmr.simulate by the search that
 docs/presets.md describes, so that each run has the switch counts and times the paper reports.
-`passwmr.simulate(p.robots, **p.settings)` reproduces "fig4" and "fig5" (as does
-passwmr.reference.simulate); "rotating" runs with passwmr.rotating.simulate. `Preset.run` picks
-the right one.
+`passwmr.simulate(p.robots, **p.settings)` reproduces each (as does passwmr.reference.simulate,
+whose twin of the "rotating" supervisor is passwmr.rotating.simulate).
 """
 
 from __future__ import annotations
@@ -17,7 +16,6 @@ from .errors import InvalidInputError
 
 if TYPE_CHECKING:
     from ._result import Result
-    from .rotating import RotatingResult
     from .team.presets import TeamPreset
 
 __all__ = ["Preset", "get", "names"]
@@ -41,25 +39,20 @@ _ROBOT = {
 
 @dataclass(frozen=True)
 class Preset:
-    """One robot and the keyword arguments of its simulator ("core" or "rotating")."""
+    """One robot and the keyword arguments of `passwmr.simulate`."""
 
     name: str
     title: str
     robots: dict = field(repr=False)
     settings: dict = field(repr=False)
-    simulator: str = "core"
 
-    def run(self, *, reference: bool = False, **overrides: Any) -> Result | RotatingResult:
+    def run(self, *, reference: bool = False, **overrides: Any) -> Result:
         """Simulate the preset (settings updated by `overrides`, e.g. record_every=10).
 
-        reference=True uses passwmr.reference.simulate instead of the Rust core ("core" presets).
+        reference=True uses passwmr.reference.simulate instead of the Rust core.
         """
         settings = {**self.settings, **overrides}
-        if self.simulator == "rotating":
-            if reference:
-                raise ValueError(f"preset {self.name!r}: the rotating design has no reference twin")
-            from .rotating import simulate
-        elif reference:
+        if reference:
             from .reference import simulate
         else:
             from ._simulate import simulate
@@ -117,16 +110,19 @@ def _fig5() -> Preset:
 
 
 def _rotating() -> Preset:
-    robots = _fig5().robots  # "with the same gains": fig5's robot, gains and start
-    settings = {
+    robots = {
+        **_fig5().robots,  # "with the same gains": fig5's robot, gains and start
         "omega_r": 2 * math.pi,  # one turn per second: no faster than fig5's own heading, whose
         #                          half-turn swings peak at pi*omega_w/e = 11.6 rad/s; slow next
         #                          to omega_v = 141 rad/s (docs/presets.md)
+    }
+    settings = {
         "dt": 1e-3,  # as fig5
         "t_end": 15.0,  # as fig5
+        "supervisor": "rotating",  # theta_ref turns instead of switching (end of Sec. IV)
     }
     return Preset("rotating", "Rotating submanifold: theta_ref turns at 2 pi rad/s (fig5's gains)",
-                  robots, settings, simulator="rotating")  # fmt: skip
+                  robots, settings)  # fmt: skip
 
 
 def _fig6():

@@ -305,7 +305,13 @@ def supervise(k, sigma, k_last, x, y, phi, kappa_v, p, rule):
 def simulate(robots, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
              log_switches=64, record_every=None, threads=None, controller="switching",
              world=None):  # fmt: skip
-    """Reference twin of `passwmr.simulate` (threads is accepted and ignored)."""
+    """Reference twin of `passwmr.simulate` (threads is accepted and ignored); the rotating
+    supervisor's twin is `passwmr.rotating.simulate`."""
+    if supervisor == "rotating" and controller == "switching":
+        from . import rotating
+
+        return rotating.simulate(robots, dt=dt, t_end=t_end, decouple=decouple, log_switches=log_switches,
+                                 record_every=record_every, controller=controller, world=world)  # fmt: skip
     columns = to_columns(robots)
     from . import _core
 
@@ -329,7 +335,7 @@ _I, _F, _B = np.int64, np.float64, np.bool_
 _SWITCH_DTYPES = {"robot": _I, "i": _I, "k": _I, "t": _F, "sigma": _I, "x": _F, "y": _F,
                   "phi": _F, "kappa_v": _F, "dist": _F, "ratio": _F, "premise": _B}  # fmt: skip
 _TRAJ_DTYPES = {"robot": _I, "k": _I, "t": _F, "x": _F, "y": _F, "theta": _F, "v": _F, "w": _F,
-                "sigma": _I, "phi": _F, "kappa_v": _F}  # fmt: skip
+                "sigma": _I, "phi": _F, "kappa_v": _F, "theta_ref": _F}  # fmt: skip
 
 
 def _kappa_max(p, c_m, m):
@@ -464,7 +470,8 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
         traj_chunks.append({"robot": robot[mask], "k": np.full(x.shape, k), "t": np.full(x.shape, k * dt),
                             "x": x, "y": y, "theta": theta, "v": v, "w": w, "sigma": sigma[mask],
                             "phi": phi_v(state[0], state[1], p)[mask],
-                            "kappa_v": (p["m"] * state[3] ** 2 / 2)[mask]})  # fmt: skip
+                            "kappa_v": (p["m"] * state[3] ** 2 / 2)[mask],
+                            "theta_ref": theta_of(sigma, p["theta1"], p["theta2"])[mask]})  # fmt: skip
 
     if record_every is not None:
         record(0, np.ones(n, bool))
@@ -564,6 +571,9 @@ def _run(columns, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
             "effort": effort,
             "energy_drift": np.where(checked, drift_max, np.nan),
             "t_inaccurate": np.where(inaccurate_k >= 0, inaccurate_k * dt, np.nan),
+            # the spring reference; only the rotating supervisor (passwmr.rotating) halts one
+            "theta_ref": theta_of(sigma, p["theta1"], p["theta2"]),
+            "n_stop": np.zeros(n, np.int64), "t_stop": np.full(n, np.nan),
             "status": np.where(collided, "collided", np.where(diverged, "diverged",
                                np.where(inaccurate_k >= 0, "inaccurate", "ok"))).astype(object),
         }  # fmt: skip

@@ -1,63 +1,60 @@
-"""The rotating submanifold of the end of Sec. IV: theta_ref turns at a constant rate instead of jumping.
+"""The rotating submanifold of the end of Sec. IV, in numpy: the reference twin of the core's
+`supervisor="rotating"` (rust/core/src/rotating.rs), as `passwmr.reference` is of the others.
 
 The paper closes Sec. IV with "we may slowly rotate the submanifold more than 2 pi" and leaves the
-design open. This module is that design, in numpy, outside the Rust core (which only knows the two
-constant angles theta_1, theta_2). docs/presets.md explains the choice and compares it with Fig. 5.
+design open. docs/presets.md gives the design and docs/semantics.md ("The rotating supervisor") its
+definition step by step; this module follows it and shares no numerical code with the core.
 
 - Plant (1)-(2) and control (6) are those of `passwmr.reference` (the same functions), with the
-  spring reference theta_sigma replaced by theta_ref(t); the potential is the quadratic phi_v.
-- theta_ref starts at theta_sigma(0) and turns at the constant rate omega_r (rad/s, either sign),
-  through as many turns as it takes. With the v-dynamics much faster than the w-dynamics the robot
-  stays near the rotating line M_theta(t) and circles the goal, and (10) makes phi_v decay at about
-  2 b omega_r^2 / k_v per second (docs/presets.md).
-- The stop, the continuous twin of condition 3) of Theorem 1: while (x, y) is outside
-  L = {phi_v <= delta_o^2} theta_ref keeps turning; once inside, it turns on to the next angle
-  theta_1 + 2 pi n ahead of it and halts there, so theta -> theta_1 (mod 2 pi) without any jump of
-  the reference. If the robot leaves L again, the turning resumes.
+  spring reference theta_sigma replaced by theta_ref(t).
+- theta_ref starts at theta_sigma(0) and turns at the constant rate omega_r (the robots' column,
+  rad/s, either sign), through as many turns as it takes. With the v-dynamics much faster than the
+  w-dynamics the robot stays near the rotating line M_theta(t) and circles the goal, and (10) makes
+  phi_v decay at about 2 b omega_r^2 / k_v per second (docs/presets.md).
+- The halt, the continuous twin of condition 3) of Theorem 1: while (x, y) is outside
+  L = {phi_v <= delta_o^2} theta_ref keeps turning; once inside (tested at t_k), it turns on to the
+  next angle theta_1 + 2 pi n ahead of it and halts there, so theta -> theta_1 (mod 2 pi) without a
+  jump of the reference. If the robot leaves L again, the turning resumes from the halt angle.
+- theta_ref is kept as an anchor and the step k_a it holds from, theta_ref(t) = anchor + omega_r
+  (t - k_a dt) clipped at the halt angle, and every RK4 stage takes it at the stage's own time,
+  in the same floating-point operations as the core, so that both halt in the same steps.
 
-Fixed-step classical RK4 with t_k = k dt; theta_ref(t) is evaluated exactly at every RK4 stage; the
-supervisor acts on the state at t_k after each step. The columns of `robots` are those of
-`passwmr.simulate` (theta2, tau_d, delta_m and c_m are not used).
+The twin covers the plain run, the estimates m_hat, d_hat and the torque limit; sensor noise,
+sampled control and sphere worlds run in the core only and are refused here.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 
-from ._core import validate as _core_validate
+from . import _result
 from ._robots import to_columns
 from .errors import InvalidInputError
-from .reference import control_law, phi_v, plant
+from .reference import (
+    _SWITCH_DTYPES,
+    NOISE,
+    _concat,
+    _kappa_max,
+    _Margins,
+    cm_bound,
+    control_law,
+    estimate,
+    phi_v,
+    plant,
+    saturate,
+)
 
-__all__ = ["RotatingResult", "next_turn", "simulate", "theta_ref_at"]
+__all__ = ["clipped", "next_turn", "simulate"]
 
-SUMMARY_OUTPUTS = (
-    "omega_r", "x", "y", "theta", "v", "w", "theta_ref", "phi", "kappa_v", "t_enter", "n_stop",
-    "t_stop", "status",
-)  # fmt: skip
-TRAJECTORY_COLUMNS = ("robot", "k", "t", "x", "y", "theta", "v", "w", "theta_ref", "phi", "kappa_v")
-
-
-@dataclass(frozen=True)
-class RotatingResult:
-    """A summary per robot (inputs, then SUMMARY_OUTPUTS) and, with record_every, the trajectories.
-
-    t_enter: the first time of the final unbroken run of states inside L (NaN if the last state is
-    outside); n_stop: how often theta_ref came to a halt; t_stop: when it last did (NaN if it is
-    still turning at t_end).
-    """
-
-    summary: pd.DataFrame
-    trajectory: pd.DataFrame | None = None
+_TRAJ_DTYPES = {c: np.float64 for c in _result.TRAJECTORY_COLUMNS}
+_TRAJ_DTYPES.update(robot=np.int64, k=np.int64, sigma=np.int64)
 
 
-def theta_ref_at(start, omega_r, stop, tau):
-    """theta_ref a time tau after a step began at `start`: turning at omega_r, never past `stop`."""
-    ahead = start + omega_r * tau
+def clipped(anchor, omega_r, elapsed, stop):
+    """theta_ref turned on from `anchor` at omega_r for a time `elapsed`, never past `stop`."""
+    ahead = anchor + omega_r * elapsed
     return np.where(omega_r > 0, np.minimum(ahead, stop), np.maximum(ahead, stop))
 
 
@@ -68,108 +65,144 @@ def next_turn(theta_ref, theta1, omega_r):
     return theta1 + 2 * math.pi * n
 
 
-def _rk4_step(state, start, omega_r, stop, p, decouple, dt):
-    """One classical RK4 step of the closed loop (1)-(2), (6) with theta_sigma = theta_ref(t)."""
+def _refuse_what_the_twin_lacks(p, world, controller):
+    if controller != "switching":
+        raise InvalidInputError(f'controller = "{controller}": the rotating twin runs the law (6) only')
+    if world is not None:
+        raise InvalidInputError("world: the rotating twin has no sphere world (the core has)")
+    for name in (*NOISE, "t_c"):
+        bad = np.flatnonzero(p[name] != 0)
+        if bad.size:
+            i = int(bad[0])
+            raise InvalidInputError(f"{name}[{i}] = {p[name][i]}: the rotating twin models no noise and no "
+                                    "sampled control (the core does)")  # fmt: skip
 
-    def f(s, tau):
-        return plant(s, control_law(s, theta_ref_at(start, omega_r, stop, tau), p, decouple), p)
+
+def simulate(robots, *, dt=1e-3, t_end=30.0, decouple=True, log_switches=64, record_every=None,
+             threads=None, controller="switching", world=None) -> _result.Result:  # fmt: skip
+    """Reference twin of `passwmr.simulate(robots, supervisor="rotating", ...)`: the same columns
+    (no switch is logged; threads is accepted and ignored)."""
+    from . import _core
+
+    columns = to_columns(robots)
+    _core.validate(columns, dt, t_end, "rotating", log_switches, record_every, threads,
+                   controller=controller, world=None if world is None else world.as_dict())  # fmt: skip
+    p = dict(columns)
+    _refuse_what_the_twin_lacks(p, world, controller)
+    n = p["x0"].shape[0]
+    n_steps = math.floor(t_end / dt + 0.5)
+    delta_o2 = p["delta_o"] ** 2
+    rate, theta1 = p["omega_r"], p["theta1"]
+    robot = np.arange(n, dtype=np.int64)
+    # c_m as the core resolves it without condition 1): the input, or the bound (15) if > 0
+    bound = cm_bound(p["k_v"], p["theta1"], p["theta2"], p["delta_o"], p["delta_m"])
+    c_m = np.where(np.isnan(p["c_m"]), bound, p["c_m"])
+    c_m = np.where(c_m > 0, c_m, np.nan)
+    limited = bool(np.isfinite(p["tau_max"]).any())
+
+    def u(z, theta_ref):
+        out = control_law(z, theta_ref, p, decouple)
+        return saturate(out, p) if limited else out
+
+    state = tuple(np.array(p[c]) for c in ("x0", "y0", "theta0", "v0", "w0"))
+    sigma = p["sigma0"].astype(np.int64)
+    # theta_ref(t) = anchor + omega_r (t - k_a dt), clipped at stop (+-inf: turning on)
+    anchor = np.where(sigma == 1, p["theta1"], p["theta2"])
+    k_a = np.zeros(n, np.int64)
+    inside = phi_v(state[0], state[1], p) <= delta_o2
+    stop = np.where(inside, next_turn(anchor, theta1, rate), np.copysign(np.inf, rate))
+    halted = np.zeros(n, bool)
+    n_stop = np.zeros(n, np.int64)
+    t_stop = np.full(n, np.nan)
+    enter_k = np.where(inside, 0, -1)
+    effort = np.zeros(n)
+    diverged = np.zeros(n, bool)
+    k_end = np.full(n, n_steps, np.int64)
+    chunks = []
+
+    def record(k, mask, theta_ref):
+        x, y, theta, v, w = (s[mask] for s in state)
+        kappa_v = p["m"] * state[3] ** 2 / 2
+        chunks.append({"robot": robot[mask], "k": np.full(x.shape, k), "t": np.full(x.shape, k * dt),
+                       "x": x, "y": y, "theta": theta, "v": v, "w": w, "sigma": sigma[mask],
+                       "phi": phi_v(state[0], state[1], p)[mask],
+                       "kappa_v": kappa_v[mask], "theta_ref": theta_ref[mask]})  # fmt: skip
+
+    if record_every is not None:
+        record(0, np.ones(n, bool), anchor)
+    with np.errstate(all="ignore"):  # a diverging robot is a result, frozen below
+        for k in range(1, n_steps + 1):
+            since = (k - 1 - k_a) * dt  # from the anchor to the step's start
+
+            def f(z, tau, since=since, anchor=anchor, stop=stop):
+                return plant(z, u(z, clipped(anchor, rate, since + tau, stop)), p)
+
+            u1 = u(state, clipped(anchor, rate, since + 0.0, stop))
+            new = _rk4_step(state, f, plant(state, u1, p), dt)
+            running = ~diverged
+            effort = np.where(running, effort + (u1[0] * u1[0] + u1[1] * u1[1]) * dt, effort)
+            state = tuple(np.where(running, a, b) for a, b in zip(new, state, strict=True))
+            diverged |= running & ~np.logical_and.reduce([np.isfinite(s) for s in state])
+            live = running & ~diverged
+            k_end = np.where(running & diverged, k, k_end)
+
+            # theta_ref at t_k as the last stage took it: a halt in the step is counted first
+            end = clipped(anchor, rate, since + dt, stop)
+            halts = live & ~halted & (end == stop)
+            n_stop += halts
+            t_stop = np.where(halts, k_a * dt + (stop - anchor) / rate, t_stop)
+            halted |= halts
+            anchor, k_a = np.where(halts, stop, anchor), np.where(halts, k, k_a)
+            # then the L test at t_k: arm the halt on entering L, disarm it on leaving
+            inside = phi_v(state[0], state[1], p) <= delta_o2
+            enter_k = np.where(live & inside & (enter_k < 0), k, np.where(live & ~inside, -1, enter_k))
+            armed = np.isfinite(stop)
+            arm, disarm = live & inside & ~armed, live & ~inside & armed
+            stop = np.where(arm, next_turn(end, theta1, rate), stop)
+            k_a = np.where(disarm & halted, k, k_a)  # the turn resumes from the halt angle
+            halted &= ~disarm
+            stop = np.where(disarm, np.copysign(np.inf, rate), stop)
+            if record_every is not None and k % record_every == 0:
+                record(k, live, _theta_ref(anchor, rate, k_a, stop, k, dt))
+
+    x, y, theta, v, w = state
+    phi = phi_v(x, y, p)
+    margins = _Margins(n, p, c_m)  # no switch: the margins of a run without one
+    m_hat = estimate(p, "m")
+    outputs = {
+        "x": x, "y": y, "theta": theta, "v": v, "w": w, "sigma": sigma, "phi": phi,
+        "kappa_v": p["m"] * v**2 / 2, "n_switch": np.zeros(n, np.int64),
+        "n_switch_inside": np.zeros(n, np.int64), "t_last_switch": np.full(n, np.nan),
+        "t_enter": np.where(~diverged & (enter_k >= 0), enter_k * dt, np.nan),
+        "c_m": c_m, "kappa_max": _kappa_max(p, c_m, m_hat),
+        "phi_decreasing": np.ones(n, bool), "premise_all": np.ones(n, bool),
+        "ratio_min": np.full(n, np.nan), "effort": effort,
+        "energy_drift": np.full(n, np.nan), "t_inaccurate": np.full(n, np.nan),
+        "theta_ref": _theta_ref(anchor, rate, k_a, stop, k_end, dt),
+        "n_stop": n_stop, "t_stop": np.where(halted, t_stop, np.nan),
+        "status": np.where(diverged, "diverged", "ok").astype(object),
+    }  # fmt: skip
+    outputs.update(margins.columns(phi, outputs["ratio_min"]))
+    switches = _concat([], _SWITCH_DTYPES)
+    trajectory = None if record_every is None else _concat(chunks, _TRAJ_DTYPES)
+    return _result.build(columns, outputs, switches, trajectory)
+
+
+def _theta_ref(anchor, rate, k_a, stop, k, dt):
+    """theta_ref at t_k: the anchor where it was set at step k, else as step k's last stage took it."""
+    elapsed = np.where(k == k_a, 0.0, (k - 1 - k_a) * dt + dt)
+    return np.where(k == k_a, anchor, clipped(anchor, rate, elapsed, stop))
+
+
+def _rk4_step(state, f, k1, dt):
+    """One classical RK4 step of the time-dependent field f(z, tau), tau from the step's start."""
 
     def shifted(h, k):
         return tuple(a + h * b for a, b in zip(state, k, strict=True))
 
-    k1 = f(state, 0.0)
     k2 = f(shifted(dt / 2, k1), dt / 2)
     k3 = f(shifted(dt / 2, k2), dt / 2)
     k4 = f(shifted(dt, k3), dt)
     return tuple(
         s + dt / 6 * (a + 2 * b + 2 * c + d) for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
     )
-
-
-def _broadcast(columns, omega_r):
-    """The columns and omega_r at one common length (one robot broadcasts against many rates)."""
-    arr = np.asarray(omega_r, dtype=np.float64)
-    n = columns["x0"].shape[0]
-    m = arr.shape[0] if arr.ndim == 1 else n
-    if arr.ndim > 1 or (n != 1 and m != n):
-        raise InvalidInputError(f"omega_r: expected a scalar or {n} values, got shape {arr.shape}")
-    columns = {k: np.ascontiguousarray(np.broadcast_to(c, (m,))) for k, c in columns.items()}
-    arr = np.ascontiguousarray(np.broadcast_to(arr, (m,)))
-    bad = np.flatnonzero(~np.isfinite(arr) | (arr == 0))
-    if bad.size:
-        i = int(bad[0])
-        raise InvalidInputError(f"omega_r[{i}] = {arr[i]}: the turning rate must be finite and != 0")
-    return columns, arr
-
-
-def simulate(robots, *, omega_r, dt: float = 1e-3, t_end: float = 30.0, decouple: bool = True,
-             record_every: int | None = None) -> RotatingResult:  # fmt: skip
-    """Integrate every robot of `robots` with the rotating reference theta_ref(t) (module docstring)."""
-    columns, rate = _broadcast(to_columns(robots), omega_r)
-    _core_validate(columns, dt, t_end, "dwell", 0, record_every, None)
-    p = dict(columns)
-    n = rate.shape[0]
-    n_steps = math.floor(t_end / dt + 0.5)
-    delta_o2 = p["delta_o"] ** 2
-    robot = np.arange(n, dtype=np.int64)
-
-    state = tuple(np.array(p[c]) for c in ("x0", "y0", "theta0", "v0", "w0"))
-    theta_ref = np.where(p["sigma0"] == 1, p["theta1"], p["theta2"])
-    inside = phi_v(state[0], state[1], p) <= delta_o2
-    # stop: where theta_ref halts; +-inf (turn on) while outside L
-    stop = np.where(inside, next_turn(theta_ref, p["theta1"], rate), np.copysign(np.inf, rate))
-    halted = inside & (theta_ref == stop)
-    enter_k = np.where(inside, 0, -1)
-    n_stop = np.zeros(n, np.int64)
-    stop_k = np.full(n, -1, np.int64)
-    diverged = np.zeros(n, bool)
-    chunks = []
-
-    def record(k, mask):
-        x, y, theta, v, w = (s[mask] for s in state)
-        chunks.append({"robot": robot[mask], "k": np.full(x.shape, k), "t": np.full(x.shape, k * dt),
-                       "x": x, "y": y, "theta": theta, "v": v, "w": w, "theta_ref": theta_ref[mask],
-                       "phi": phi_v(state[0], state[1], p)[mask],
-                       "kappa_v": (p["m"] * state[3] ** 2 / 2)[mask]})  # fmt: skip
-
-    if record_every is not None:
-        record(0, np.ones(n, bool))
-    with np.errstate(all="ignore"):  # a diverging robot is a result, frozen below
-        for k in range(1, n_steps + 1):
-            new = _rk4_step(state, theta_ref, rate, stop, p, decouple, dt)
-            running = ~diverged
-            state = tuple(np.where(running, a, b) for a, b in zip(new, state, strict=True))
-            theta_ref = np.where(running, theta_ref_at(theta_ref, rate, stop, dt), theta_ref)
-            diverged |= running & ~np.logical_and.reduce([np.isfinite(s) for s in state])
-            live = ~diverged
-
-            now_halted = live & (theta_ref == stop)
-            n_stop += now_halted & ~halted
-            stop_k = np.where(now_halted & ~halted, k, stop_k)
-            phi = phi_v(state[0], state[1], p)
-            inside = live & (phi <= delta_o2)
-            enter_k = np.where(inside & (enter_k < 0), k, np.where(inside, enter_k, -1))
-            # condition 3), continuous: outside L turn on; inside, halt at the next theta_1 + 2 pi n
-            armed = np.isfinite(stop)
-            stop = np.where(inside, np.where(armed, stop, next_turn(theta_ref, p["theta1"], rate)),
-                            np.copysign(np.inf, rate))  # fmt: skip
-            halted = now_halted & inside
-            if record_every is not None and k % record_every == 0:
-                record(k, live)
-
-    x, y, theta, v, w = state
-    outputs = {
-        "omega_r": rate, "x": x, "y": y, "theta": theta, "v": v, "w": w, "theta_ref": theta_ref,
-        "phi": phi_v(x, y, p), "kappa_v": p["m"] * v**2 / 2,
-        "t_enter": np.where(enter_k >= 0, enter_k * dt, np.nan),
-        "n_stop": n_stop, "t_stop": np.where(halted & (stop_k >= 0), stop_k * dt, np.nan),
-        "status": np.array(["diverged" if d else "ok" for d in diverged], dtype=object),
-    }  # fmt: skip
-    summary = {k: v for k, v in columns.items() if k not in ("c_m", "theta2", "tau_d", "delta_m")}
-    summary.update(outputs)
-    trajectory = None
-    if record_every is not None:
-        cat = {c: np.concatenate([ch[c] for ch in chunks]) for c in TRAJECTORY_COLUMNS}
-        order = np.argsort(cat["robot"], kind="stable")
-        trajectory = pd.DataFrame({c: cat[c][order] for c in TRAJECTORY_COLUMNS})
-    return RotatingResult(summary=pd.DataFrame(summary), trajectory=trajectory)

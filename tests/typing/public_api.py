@@ -56,10 +56,9 @@ def plots() -> None:
 
 def presets() -> None:
     import passwmr.presets
-    from passwmr.rotating import RotatingResult
 
     preset = passwmr.presets.get("fig4")
-    assert_type(preset.run(record_every=10), passwmr.Result | RotatingResult | passwmr.TeamResult)
+    assert_type(preset.run(record_every=10), passwmr.Result | passwmr.TeamResult)
 
 
 def sweeps(tmp: str) -> None:

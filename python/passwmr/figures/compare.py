@@ -9,7 +9,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .. import presets, rotating
+from .. import _simulate, presets
 from . import _style
 
 RATES = np.geomspace(3.0, 40.0, 15)  # rad/s: from slower than fig5's mean turning rate to 4 turns/s
@@ -26,8 +26,9 @@ def render_comparison(out: Path) -> list[Path]:
     fig5, rot = presets.get("fig5"), presets.get("rotating")
     a = fig5.run(record_every=5)
     b = rot.run(record_every=5)
-    sweep = rotating.simulate(rot.robots, omega_r=RATES, dt=rot.settings["dt"], t_end=30.0).summary
-    robot, omega = rot.robots, rot.settings["omega_r"]
+    rates = {**rot.robots, "omega_r": RATES}
+    sweep = _simulate.simulate(rates, dt=rot.settings["dt"], t_end=30.0, supervisor="rotating").summary
+    robot, omega = rot.robots, rot.robots["omega_r"]
     delta_o2 = robot["delta_o"] ** 2
     t5, tr = a.summary["t_enter"].iloc[0], b.summary["t_enter"].iloc[0]
     n5 = int(a.summary["n_switch"].iloc[0])

@@ -11,6 +11,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 
 from .. import presets
+from .._result import turning
 from . import _style, plane
 from .series import plot_series
 
@@ -56,7 +57,7 @@ def plot_plane(preset, result, layout: Layout, *, title):
     fig.colorbar(clock, ax=ax, fraction=0.035, pad=0.02).set_label("$t$ [s]")
     fig.canvas.draw()  # final layout, so that the switch numbers can be spaced in points
     in_box = _inside(layout.box)
-    rotating = "theta_ref" in traj
+    rotating = turning(traj)
     for target, main in ((ax, True), (inset, False)):
         if rotating:  # only theta_1 is a target: its line is where the robot comes to rest
             plane.draw_line(

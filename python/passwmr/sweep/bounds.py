@@ -16,7 +16,9 @@
   ratio_min_over_c_m. Always false for the baseline (controller "polar"): the theorem is about (6);
 - the claims: entered (final phi_v <= delta_o^2), at_most_one_inside (n_switch_inside <= 1), and
   settled (entered, sigma = 1 and |theta - theta1| <= theta_tol at t_end: theta -> theta_d; for the
-  baseline, which has no sigma and wraps angles, entered and |heading_error| <= theta_tol);
+  baseline, which has no sigma and wraps angles, entered and |heading_error| <= theta_tol; for the
+  rotating supervisor, entered, theta_ref halted (on theta1 + 2 pi n) and |theta - theta_ref| <=
+  theta_tol);
 - ratio_min_over_c_m: the smallest dist(p, M_new)/sqrt(phi_v) at a switch outside L, over c_m;
   >= 1 means (13) held at every such switch;
 - the final errors, comparable across controllers: rho = |(x, y) - (x_d, y_d)| and heading_error =
@@ -45,7 +47,7 @@ CLAIMS = {
 
 _READ = (
     "k_v", "c_m", "theta", "theta1", "theta2", "d", "delta_o", "delta_m", "phi", "sigma", "ratio_min",
-    "n_switch_inside", "x", "x_d", "y", "y_d",
+    "n_switch_inside", "x", "x_d", "y", "y_d", "theta_ref", "t_stop",
 )  # fmt: skip
 
 
@@ -72,6 +74,9 @@ def bound_columns(
             settled = entered & (np.abs(heading) <= theta_tol)
         else:
             settled = entered & (s["sigma"] == 1) & (np.abs(s["theta"] - s["theta1"]) <= theta_tol)
+            # the rotating supervisor's target is where theta_ref halted, theta1 + 2 pi n
+            halted = np.isfinite(s["t_stop"])
+            settled |= entered & halted & (np.abs(s["theta"] - s["theta_ref"]) <= theta_tol)
         ratio = s["ratio_min"] / c_m
     if world:
         bound = np.full(len(c_m), np.nan)

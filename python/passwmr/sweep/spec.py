@@ -285,6 +285,16 @@ def parse_file(path: str | Path) -> Spec:
     return parse(text, default_name=name)
 
 
+def _check_rotating(spec: Spec) -> None:
+    """The rotating supervisor turns at the robots' omega_r: the spec must give it."""
+    if "rotating" in spec.supervisors and "switching" in spec.controllers and "omega_r" not in spec.params:
+        raise InvalidInputError(
+            'sweep.supervisor = "rotating": needs params.omega_r, the turning rate of theta_ref [rad/s]'
+            " (a value or a distribution, either sign, not 0)",
+            column="omega_r",
+        )
+
+
 def parse(text: str, *, default_name: str = "sweep") -> Spec:
     """Validate TOML text (or an already parsed dict) into a Spec."""
     if isinstance(text, dict):
@@ -341,6 +351,7 @@ def parse(text: str, *, default_name: str = "sweep") -> Spec:
         theta_tol=theta_tol,
     )
     _check_size(spec)
+    _check_rotating(spec)
     heatmap = _heatmap(data.get("plot", {}), spec)
     return replace(spec, heatmap=heatmap)
 

@@ -180,6 +180,10 @@ def parse(text: str | dict, *, default_name: str = "sweep") -> TeamSpec:
         raise InvalidInputError("sweep: missing table [sweep]")
     refuse_unknown("sweep", data["sweep"], SWEEP_KEYS)
     refuse_unknown("bounds", data.get("bounds", {}), BOUNDS_KEYS)
+    if "rotating" in _listed("sweep.supervisor", data["sweep"].get("supervisor", "theorem")):
+        raise InvalidInputError(
+            'sweep.supervisor = "rotating": a team\'s supervisor switches; expected "theorem" or "dwell"'
+        )
     # [sweep] and [bounds] are checked by the single-robot parser, so their rules live in one place
     base = parse_sweep(
         {"sweep": data["sweep"], "bounds": data.get("bounds", {}), **_BASE}, default_name=default_name

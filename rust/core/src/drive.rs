@@ -12,6 +12,7 @@ use crate::integrator::HeadingField;
 use crate::model::{Plant, State, THETA, V, W};
 use crate::potential::Potential;
 use crate::real::{Lanes, Real, turn};
+use crate::rotating::Turn;
 
 /// Which options some robot of the pack uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,6 +67,9 @@ pub struct Drive<'a, const L: usize, P> {
     pub wheels: &'a Wheels<Lanes<L>>,
     pub options: Options,
     pub theta_sigma: Lanes<L>,
+    /// Where theta_sigma turns within the step (the rotating supervisor): each stage then takes
+    /// theta_ref at its own time; None holds theta_sigma over the step.
+    pub turn: Option<Turn<L>>,
     /// The measurement error, held over the step.
     pub error: State<Lanes<L>>,
     /// Lanes whose control is sampled, and the input they hold.
@@ -74,10 +78,30 @@ pub struct Drive<'a, const L: usize, P> {
 }
 
 impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
+    /// theta_sigma a time tau after the step's start.
+    #[inline(always)]
+    fn theta_at(&self, tau: Lanes<L>) -> Lanes<L> {
+        match &self.turn {
+            Some(turn) => turn.at(tau),
+            None => self.theta_sigma,
+        }
+    }
+
     /// The controller's output at state z (as measured), through the wheels, ignoring the hold;
-    /// `heading` is (sin, cos) of z's theta.
+    /// `heading` is (sin, cos) of z's theta; at the step's start.
     #[inline(always)]
     pub fn control(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> Vector2<Lanes<L>> {
+        self.control_to(z, heading, self.theta_at(Lanes::splat(0.0)))
+    }
+
+    /// [`Drive::control`] pulling the heading to `theta_sigma`.
+    #[inline(always)]
+    fn control_to(
+        &self,
+        z: &State<Lanes<L>>,
+        heading: (Lanes<L>, Lanes<L>),
+        theta_sigma: Lanes<L>,
+    ) -> Vector2<Lanes<L>> {
         let (measured, seen) = if self.options.noisy {
             // the measured heading is z's turned through its error: a noiseless lane of a noisy
             // pack sees exactly what it would alone
@@ -86,7 +110,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
         } else {
             (*z, heading)
         };
-        let u = self.law.u(&measured, self.theta_sigma, seen);
+        let u = self.law.u(&measured, theta_sigma, seen);
         if self.options.saturating {
             self.wheels.saturate(u)
         } else {
@@ -94,10 +118,16 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
         }
     }
 
-    /// The input the plant receives at state z, whose heading is `heading` = (sin, cos).
+    /// The input the plant receives at state z, whose heading is `heading` = (sin, cos), a time
+    /// tau after the step's start.
     #[inline(always)]
-    pub fn input(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> Vector2<Lanes<L>> {
-        let u = self.control(z, heading);
+    pub fn input(
+        &self,
+        z: &State<Lanes<L>>,
+        heading: (Lanes<L>, Lanes<L>),
+        tau: Lanes<L>,
+    ) -> Vector2<Lanes<L>> {
+        let u = self.control_to(z, heading, self.theta_at(tau));
         if self.options.sampled {
             let pick = |j: usize| Lanes::select(self.sampled, self.held[j], u[j]);
             Vector2::new(pick(0), pick(1))
@@ -125,7 +155,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
     #[inline(always)]
     pub fn first_stage(&self, s: &State<Lanes<L>>) -> FirstStage<L> {
         let heading = s[THETA].sin_cos();
-        let u = self.input(s, heading);
+        let u = self.input(s, heading, Lanes::splat(0.0));
         (self.plant.derivative_with(s, u, heading), u, heading)
     }
 }
@@ -134,9 +164,20 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
 pub type FirstStage<const L: usize> = (State<Lanes<L>>, Vector2<Lanes<L>>, (Lanes<L>, Lanes<L>));
 
 impl<const L: usize, P: Potential<Lanes<L>>> HeadingField<Lanes<L>> for Drive<'_, L, P> {
+    /// The field at the step's start.
     #[inline(always)]
     fn eval_with(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> State<Lanes<L>> {
-        let u = self.input(z, heading);
+        self.eval_at(z, heading, Lanes::splat(0.0))
+    }
+
+    #[inline(always)]
+    fn eval_at(
+        &self,
+        z: &State<Lanes<L>>,
+        heading: (Lanes<L>, Lanes<L>),
+        tau: Lanes<L>,
+    ) -> State<Lanes<L>> {
+        let u = self.input(z, heading, tau);
         self.plant.derivative_with(z, u, heading)
     }
 

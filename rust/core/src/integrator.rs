@@ -39,10 +39,17 @@ pub fn rk4_step<T: Real, const N: usize>(
 pub trait HeadingField<T> {
     fn eval_with(&self, s: &State<T>, heading: (T, T)) -> State<T>;
     fn rate(&self, s: &State<T>) -> T;
+    /// The field a time tau after the step's start, for a field that depends on time (the
+    /// rotating reference); the same as [`HeadingField::eval_with`] for one that does not.
+    #[inline(always)]
+    fn eval_at(&self, s: &State<T>, heading: (T, T), tau: T) -> State<T> {
+        let _ = tau;
+        self.eval_with(s, heading)
+    }
 }
 
-/// One RK4 stage: the field at z = s + h k, its heading `heading` (of s) turned through h k_theta,
-/// and the rate at z.
+/// One RK4 stage: the field at z = s + h k and at the time h after the step's start, its heading
+/// `heading` (of s) turned through h k_theta, and the rate at z.
 #[inline(always)]
 fn stage<T: Real>(
     f: &impl HeadingField<T>,
@@ -53,7 +60,7 @@ fn stage<T: Real>(
 ) -> (State<T>, T) {
     let z = s + k * h;
     (
-        f.eval_with(&z, turn(heading, k[THETA] * h, z[THETA])),
+        f.eval_at(&z, turn(heading, k[THETA] * h, z[THETA]), h),
         f.rate(&z),
     )
 }

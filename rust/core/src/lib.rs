@@ -17,6 +17,7 @@ pub mod model;
 pub mod params;
 pub mod potential;
 pub mod real;
+pub mod rotating;
 pub mod run;
 pub mod sensor;
 pub mod sphere_world;

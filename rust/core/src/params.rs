@@ -12,11 +12,11 @@ use crate::potential::Quadratic;
 use crate::sensor::Sensor;
 use crate::sphere_world::{SphereWorld, World};
 use crate::stability::{SwitchingLoop, polar_modes, switching_modes, unstable};
-use crate::supervisor::{Supervisor, SupervisorKind};
+use crate::supervisor::{Reference, Supervisor, SupervisorKind};
 
 /// The input columns, in the order the binding passes them: the paper's, then the robustness
 /// options (docs/semantics.md), each off at its default.
-pub const COLUMNS: [&str; 38] = [
+pub const COLUMNS: [&str; 39] = [
     "x0",
     "y0",
     "theta0",
@@ -55,6 +55,7 @@ pub const COLUMNS: [&str; 38] = [
     "k_alpha",
     "k_beta",
     "k_inner",
+    "omega_r",
 ];
 
 /// Columns that must be > 0, and those that must be >= 0 (NaN passes where it is allowed).
@@ -90,7 +91,8 @@ const NON_NEGATIVE: [&str; 10] = [
     "t_c",
 ];
 /// Columns where NaN means "the default of the model" (c_m: the bound (15); hats: the truth).
-const NAN_ALLOWED: [&str; 4] = ["c_m", "m_hat", "inertia_hat", "d_hat"];
+/// omega_r: NaN, no turning rate (the switching supervisors do not read it).
+const NAN_ALLOWED: [&str; 5] = ["c_m", "m_hat", "inertia_hat", "d_hat", "omega_r"];
 
 /// Run-wide settings of a batch.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,6 +108,8 @@ pub struct Settings {
     pub record_every: Option<usize>,
     /// Obstacles: the sphere-world potential instead of the quadratic one.
     pub world: Option<World>,
+    /// theta_sigma switched by `supervisor`, or turning at omega_r (the "rotating" supervisor).
+    pub reference: Reference,
 }
 
 impl Settings {
@@ -165,6 +169,8 @@ pub struct Robot {
     /// The control period in steps; 0 for continuous control.
     pub n_c: u64,
     pub polar: PolarGains,
+    /// The turning rate of theta_ref [rad/s] (the rotating supervisor); NaN where unused.
+    pub omega_r: f64,
 }
 
 impl Robot {
@@ -267,7 +273,9 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
         let inf_allowed = *name == "tau_max";
         let positive = POSITIVE.contains(name);
         let non_negative = NON_NEGATIVE.contains(name);
-        let special = ["sigma0", "c_m", "noise_seed", "t_c"].contains(name);
+        let special = ["sigma0", "c_m", "noise_seed", "t_c", "omega_r"].contains(name);
+        let rotating = settings.reference == Reference::Rotating
+            && settings.controller == Controller::Switching;
         for (robot, &value) in values.iter().enumerate() {
             let fail = |reason: &str| {
                 Err(Error::InvalidValue {
@@ -302,6 +310,11 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
             }
             if *name == "t_c" && value > 0.0 && value < settings.dt * (1.0 - 1e-9) {
                 return fail("the control period must be 0 (continuous) or >= dt");
+            }
+            if *name == "omega_r" && rotating && !(value.is_finite() && value != 0.0) {
+                return fail(
+                    "the rotating supervisor needs a turning rate, finite and != 0 [rad/s]",
+                );
             }
         }
     }
@@ -367,6 +380,7 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
                     k_beta: get!(at, "k_beta"),
                     k_inner: get!(at, "k_inner"),
                 },
+                omega_r: get!(at, "omega_r"),
             };
             if let Some(world) = &settings.world {
                 in_free_space(world, &robot, i)?;

@@ -19,10 +19,11 @@ use crate::model::{Plant, State, THETA, V, X, Y};
 use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
 use crate::real::{Lanes, Real, sin_cos};
+use crate::rotating::Rotation;
 use crate::sensor::PackSensor;
 use crate::sphere_world::SphereWorld;
 use crate::subnormal::flush_subnormals;
-use crate::supervisor::{Decision, PackSupervisor};
+use crate::supervisor::{Decision, PackSupervisor, Reference};
 
 pub use crate::balance::ENERGY_TOLERANCE;
 
@@ -77,6 +78,12 @@ pub struct Outcome {
     pub status: Status,
     /// How far the run was from breaking each claim (docs/semantics.md, "Margins").
     pub margins: Margins,
+    /// The spring reference at the end: theta_sigma, or the rotating supervisor's theta_ref.
+    pub theta_ref: f64,
+    /// How often theta_ref halted (the rotating supervisor; 0 otherwise).
+    pub n_stop: u64,
+    /// When theta_ref last halted, if it stands halted at the end; NaN otherwise.
+    pub t_stop: f64,
 }
 
 /// One switch, as logged.
@@ -109,6 +116,8 @@ pub struct Sample {
     pub sigma: u8,
     pub phi: f64,
     pub kappa_v: f64,
+    /// The spring reference: theta_sigma, or theta_ref of the rotating supervisor.
+    pub theta_ref: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -277,6 +286,9 @@ struct Look {
     switch: bool,
     /// The energy balance's relative drift since the segment began.
     drift: f64,
+    /// The rotating supervisor's L test on what it sees, and whether it must act on it.
+    seen_inside: bool,
+    turning: bool,
 }
 
 impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
@@ -337,6 +349,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
         // lane i only: copying the tuple of lanes out would cost a copy per lane (measured)
         let (phi, kappa, dist) = (m.seen.0.0[i], m.seen.1.0[i], m.seen.2.0[i]);
         let decision = sv.decide(k - step.signal.k_last[i], sigma, phi, kappa, dist);
+        let seen_inside = phi <= sv.level;
         Look {
             finite: s
                 .iter()
@@ -345,6 +358,11 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
             decision,
             switch: decision.switch & step.instant[i] & self.supervised,
             drift: step.drift[i],
+            seen_inside,
+            turning: match &step.rotation {
+                Some(rotation) => rotation.due(i, k, seen_inside) & step.instant[i],
+                None => false,
+            },
         }
     }
 
@@ -360,7 +378,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
 
     /// A trajectory's point of lane i.
     #[inline(always)]
-    fn sample(&self, i: usize, k: u64, s: State, sigma: u8) -> Sample {
+    fn sample(&self, i: usize, k: u64, s: State, sigma: u8, theta_ref: f64) -> Sample {
         Sample {
             k,
             t: k as f64 * self.dt,
@@ -368,6 +386,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
             sigma,
             phi: lane_at(|x, y| self.potential.phi_v(x, y), i, s[X], s[Y]),
             kappa_v: self.robots[i].plant.kappa_v(s[V]),
+            theta_ref,
         }
     }
 }
@@ -385,6 +404,10 @@ struct Step<const L: usize> {
     /// This step's measurement instants, and each lane's drift of the balance.
     instant: [bool; L],
     drift: [f64; L],
+    /// The rotating supervisor's theta_ref (rotating.rs), where it runs; and the step each
+    /// lane's run ended at.
+    rotation: Option<Rotation<L>>,
+    k_end: [u64; L],
 }
 
 impl<const L: usize> Step<L> {
@@ -411,9 +434,13 @@ impl<const L: usize> Step<L> {
             // the effort so far includes this last step
             self.stopped[i] = Some((status, state, effort));
             self.done[i] = true;
+            self.k_end[i] = at.k;
             return;
         }
         self.claims[i].on_step(t, look.now_inside);
+        if let (true, Some(rotation)) = (look.turning, &mut self.rotation) {
+            rotation.on_step(i, at.k, look.seen_inside);
+        }
         if self.balance.breaking(i, look.drift) {
             self.balance.breaks(i, t);
         }
@@ -487,8 +514,18 @@ impl<const L: usize> Step<L> {
         s: &State<Lanes<L>>,
     ) {
         for i in (0..pack.n).filter(|&i| !self.done[i]) {
-            let point = pack.sample(i, k, lane_state(s, i), self.signal.sigma[i]);
+            let theta_ref = self.theta_ref(i, k);
+            let point = pack.sample(i, k, lane_state(s, i), self.signal.sigma[i], theta_ref);
             self.trajectories[i].push(point);
+        }
+    }
+
+    /// Lane i's spring reference at t_k.
+    #[inline(always)]
+    fn theta_ref(&self, i: usize, k: u64) -> f64 {
+        match &self.rotation {
+            Some(rotation) => rotation.theta_ref(i, k),
+            None => self.signal.theta_sigma.0[i],
         }
     }
 
@@ -500,6 +537,12 @@ impl<const L: usize> Step<L> {
         s: &State<Lanes<L>>,
         effort: Lanes<L>,
     ) -> Vec<RobotRun> {
+        let stops: Vec<(f64, u64, f64)> = (0..pack.n)
+            .map(|i| match &self.rotation {
+                Some(rotation) => rotation.summary(i, self.k_end[i]),
+                None => (self.signal.theta_sigma.0[i], 0, f64::NAN),
+            })
+            .collect();
         let Step {
             signal,
             balance,
@@ -556,6 +599,9 @@ impl<const L: usize> Step<L> {
                     t_inaccurate,
                     status,
                     margins,
+                    theta_ref: stops[i].0,
+                    n_stop: stops[i].1,
+                    t_stop: stops[i].2,
                 };
                 RobotRun {
                     outcome,
@@ -604,7 +650,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         }
     };
     let wheels = Wheels::gather(|i| robot(i).wheels);
-    let supervised = settings.controller.supervised();
+    // the rotating supervisor turns theta_ref instead of switching sigma
+    let rotating = settings.reference == Reference::Rotating && settings.controller.supervised();
+    let supervised = settings.controller.supervised() && !rotating;
     let n_c: [u64; L] = std::array::from_fn(|i| robot(i).n_c);
     let options = Options {
         noisy: robots.iter().any(|r| r.sensor.is_noisy()),
@@ -649,6 +697,8 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         trajectories: vec![Vec::new(); L],
         instant: [true; L],
         drift: [0.0; L],
+        rotation: None,
+        k_end: [settings.n_steps(); L],
     };
     let mut drive = Drive {
         plant,
@@ -656,12 +706,26 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         wheels: &wheels,
         options,
         theta_sigma: step.signal.theta_sigma,
+        turn: None,
         error: State::from_element(Lanes::splat(0.0)),
         sampled: std::array::from_fn(|i| n_c[i] > 0),
         held: Vector2::from_element(Lanes::splat(0.0)),
     };
     if options.noisy {
         pack.measure(&mut drive.error, &[true; L], 0);
+    }
+    if rotating {
+        // theta_ref starts at theta_sigma(0), armed where the supervisor sees the start in L
+        let seen = pack.measures(&s, &drive.error, step.signal.normal).seen.0;
+        let rotation = Rotation::new(
+            std::array::from_fn(|i| robot(i).omega_r),
+            std::array::from_fn(|i| robot(i).theta[0]),
+            step.signal.theta_sigma.0,
+            std::array::from_fn(|i| seen.0[i] <= pack.supervisor.level[i]),
+            dt,
+        );
+        drive.turn = Some(rotation.turn(1));
+        step.rotation = Some(rotation);
     }
     if options.sampled {
         drive.held = drive.control(&s, s[THETA].sin_cos());
@@ -681,6 +745,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             return None;
         }
         drive.theta_sigma = step.signal.theta_sigma;
+        if let Some(rotation) = &step.rotation {
+            drive.turn = Some(rotation.turn(k));
+        }
         let (k1, u1, heading) = drive.first_stage(&s);
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
         let (next, lost) = rk4_step_from(&drive, &s, heading, k1, dt);
@@ -704,7 +771,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             let running = !step.done[i];
             let breaks = step.balance.track(i, running & look.finite, look.drift);
             let crossed = look.now_inside != step.claims[i].inside();
-            attention |= running & (look.switch | !look.finite | crossed | breaks);
+            attention |= running & (look.switch | !look.finite | crossed | breaks | look.turning);
         }
         if attention {
             let looks: [Look; L] = std::array::from_fn(|i| pack.look(i, k, &s, &m, &step));
@@ -726,6 +793,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         // Sampled lanes take a new input at their instants, after the supervisor.
         if options.sampled {
             drive.theta_sigma = step.signal.theta_sigma;
+            if let Some(rotation) = &step.rotation {
+                drive.turn = Some(rotation.turn(k + 1)); // the input held from t_k
+            }
             drive.resample(&s, &step.instant, pack.n);
         }
         if recording(k) {

@@ -1,5 +1,6 @@
 //! The switching supervisor: conditions 1)-3) of Theorem 1, or the dwell-time practice of the
-//! paper's simulations (Sec. IV), deciding after each step whether sigma flips.
+//! paper's simulations (Sec. IV), deciding after each step whether sigma flips; or, instead of
+//! switching, the rotating reference of the end of Sec. IV (rotating.rs).
 
 /// Which switching rule runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,6 +29,34 @@ impl SupervisorKind {
     /// The names of [`SupervisorKind::ALL`].
     pub fn names() -> Vec<&'static str> {
         Self::ALL.map(Self::name).to_vec()
+    }
+}
+
+/// How the spring reference theta_sigma of (6) moves: switched between theta_1 and theta_2 by
+/// a [`SupervisorKind`], or turning (rotating.rs). Kept apart from the switching rules, which the
+/// team's supervisor shares: a rotating run has no switching rule to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reference {
+    Switched,
+    Rotating,
+}
+
+/// The name of the rotating supervisor, listed after the switching rules.
+pub const ROTATING: &str = "rotating";
+
+/// Every supervisor's name, as the binding exports them: the switching rules, then "rotating".
+pub fn names() -> Vec<&'static str> {
+    let mut names = SupervisorKind::names();
+    names.push(ROTATING);
+    names
+}
+
+/// A supervisor by name: its switching rule and how the reference moves. The rotating one takes
+/// the dwell's rule for what it resolves of the robot (c_m is not needed) and never switches.
+pub fn parse(name: &str) -> Option<(SupervisorKind, Reference)> {
+    match name {
+        ROTATING => Some((SupervisorKind::Dwell, Reference::Rotating)),
+        _ => SupervisorKind::parse(name).map(|kind| (kind, Reference::Switched)),
     }
 }
 

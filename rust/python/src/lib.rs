@@ -9,9 +9,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use passwmr_core::sphere_world::{Obstacle, World};
+use passwmr_core::supervisor;
 use passwmr_core::{
-    COLUMNS, Controller, Error, Outcome, Sample, Settings, SupervisorKind, SwitchRecord,
-    run_columns, validate_columns,
+    COLUMNS, Controller, Error, Outcome, Sample, Settings, SwitchRecord, run_columns,
+    validate_columns,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -60,10 +61,10 @@ pub(crate) fn parse_settings(
     record_every: Option<i64>,
     threads: Option<i64>,
 ) -> Result<(Settings, Option<usize>), Error> {
-    let kind = SupervisorKind::parse(supervisor).ok_or_else(|| Error::InvalidSetting {
+    let (kind, reference) = supervisor::parse(supervisor).ok_or_else(|| Error::InvalidSetting {
         name: "supervisor",
         value: format!("{supervisor:?}"),
-        reason: format!("expected {}", one_of(&SupervisorKind::names())),
+        reason: format!("expected {}", one_of(&supervisor::names())),
     })?;
     let settings = Settings {
         dt,
@@ -74,6 +75,7 @@ pub(crate) fn parse_settings(
         log_switches: non_negative("log_switches", log_switches)?,
         record_every: positive("record_every", record_every)?,
         world: None,
+        reference,
     };
     let mut threads = positive("threads", threads)?;
     if threads.is_none() && FORKED.load(Ordering::Relaxed) {
@@ -301,6 +303,9 @@ fn summary_columns<'py>(py: Python<'py>, outcomes: &[Outcome]) -> PyResult<Bound
     column!(d, py, "margin_premise", m().map(|m| m.premise));
     column!(d, py, "margin_entered", m().map(|m| m.entered));
     column!(d, py, "margin_ratio", m().map(|m| m.ratio));
+    column!(d, py, "theta_ref", o().map(|o| o.theta_ref));
+    column!(d, py, "n_stop", o().map(|o| o.n_stop as i64));
+    column!(d, py, "t_stop", o().map(|o| o.t_stop));
     d.set_item("status", o().map(|o| o.status.as_str()).collect::<Vec<_>>())?;
     Ok(d)
 }
@@ -342,6 +347,7 @@ fn trajectory_columns<'py>(
     column!(d, py, "sigma", p().map(|(_, s)| i64::from(s.sigma)));
     column!(d, py, "phi", p().map(|(_, s)| s.phi));
     column!(d, py, "kappa_v", p().map(|(_, s)| s.kappa_v));
+    column!(d, py, "theta_ref", p().map(|(_, s)| s.theta_ref));
     Ok(d)
 }
 
@@ -399,7 +405,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("COLUMNS", COLUMNS.to_vec())?;
     // the names of the controllers and supervisors, listed once (by the core)
     m.add("CONTROLLERS", Controller::names())?;
-    m.add("SUPERVISORS", SupervisorKind::names())?;
+    m.add("SUPERVISORS", supervisor::names())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

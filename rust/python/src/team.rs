@@ -5,6 +5,7 @@
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use passwmr_core::Error;
 use passwmr_core::Settings;
+use passwmr_core::supervisor::Reference;
 use passwmr_core::team::{Graph, TEAM_COLUMNS, Team, TeamRun, run_teams, teams_from_columns};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -76,6 +77,14 @@ fn prepare(
         threads,
     )
     .and_then(|(settings, threads)| {
+        if settings.reference == Reference::Rotating {
+            // a team switches its shared sigma: it has no rotating reference
+            return Err(Error::InvalidSetting {
+                name: "supervisor",
+                value: format!("{supervisor:?}"),
+                reason: "a team's supervisor switches: expected \"theorem\" or \"dwell\"".into(),
+            });
+        }
         let graph = parse_graph(graph)?;
         teams_from_columns(&slices, &settings, graph).map(|teams| (teams, settings, threads))
     });

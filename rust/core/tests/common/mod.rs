@@ -15,6 +15,8 @@ pub fn defaults() -> Vec<(&'static str, f64)> {
         0.0, NAN, 0.0, 0.0,
         // the robustness options, off
         NAN, NAN, NAN, INFINITY, 0.1, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 3.0, 2.0, 20.0,
+        // the rotating supervisor's rate: none
+        NAN,
     ];
     COLUMNS.iter().copied().zip(values).collect()
 }
@@ -29,6 +31,7 @@ pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
         log_switches: 1000,
         record_every: None,
         world: None,
+        reference: passwmr_core::supervisor::Reference::Switched,
     }
 }
 
@@ -88,3 +91,28 @@ pub const FIG4: [(&str, f64); 11] = [
     ("d", 0.05),
     ("theta2", std::f64::consts::FRAC_PI_2),
 ];
+
+/// Debug prints every float's shortest round-trip form (NaN included, which == would not
+/// equate), so equal strings mean bit-identical runs.
+pub fn bits(runs: &[passwmr_core::RobotRun]) -> String {
+    format!("{runs:?}")
+}
+
+/// The robots' runs are the same bit for bit whatever the thread count, the kernel and the
+/// pack width (each robot alone, in a pack of one lane, is the reference).
+pub fn assert_bit_identical_across_threads_and_kernels(robots: &[Robot], settings: &Settings) {
+    use passwmr_core::{Kernel, run_batch, run_batch_with, run_robot};
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let alone: Vec<_> = robots
+        .iter()
+        .map(|r| run_robot(r, settings, &cancel).unwrap())
+        .collect();
+    for threads in [Some(1), Some(3), None] {
+        let runs = run_batch(robots, settings, threads, &cancel).unwrap();
+        assert_eq!(bits(&runs), bits(&alone), "threads {threads:?}");
+    }
+    for kernel in Kernel::available() {
+        let packed = run_batch_with(kernel, robots, settings, Some(2), &cancel).unwrap();
+        assert_eq!(bits(&packed), bits(&alone), "kernel {}", kernel.name());
+    }
+}

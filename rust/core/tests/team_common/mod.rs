@@ -27,6 +27,7 @@ pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
         log_switches: 1000,
         record_every: None,
         world: None,
+        reference: passwmr_core::supervisor::Reference::Switched,
     }
 }
 
