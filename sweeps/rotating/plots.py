@@ -35,7 +35,8 @@ def main(data: str, out: str) -> Path:
     thm = robots[robots["supervisor"] == "theorem"].set_index(["sample", "replicate"]).loc[rot.index]
     t_end = dataset.spec.t_end
     with _style.style():
-        fig, (left, right) = plt.subplots(1, 2, figsize=(10.0, 4.0))
+        fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 4.2))
+        fig.subplots_adjust(wspace=0.45)
         ratio = rot["t_enter"] / quasi_static(rot)
         points = left.scatter(
             rot["omega_r"], ratio, c=rot["b"], s=5, cmap="viridis", norm=matplotlib.colors.LogNorm()
@@ -44,6 +45,9 @@ def main(data: str, out: str) -> Path:
         left.axhline(1.0, color="0.4", ls=":", lw=1.0, label="quasi-static prediction")
         left.set_xscale("log")
         left.set_yscale("log")
+        ticks = [2, 4, 8, 15, 30]
+        left.set_xticks(ticks, [str(t) for t in ticks])
+        left.set_xticks([], minor=True)
         left.set_xlabel(r"$\omega_r$ [rad/s]")
         left.set_ylabel(r"$t_{enter}$ / quasi-static prediction")
         left.set_title("Rotating: time to enter L against the prediction")
