@@ -67,9 +67,6 @@ pub struct Drive<'a, const L: usize, P> {
     pub wheels: &'a Wheels<Lanes<L>>,
     pub options: Options,
     pub theta_sigma: Lanes<L>,
-    /// Where theta_sigma turns within the step (the rotating supervisor): each stage then takes
-    /// theta_ref at its own time; None holds theta_sigma over the step.
-    pub turn: Option<Turn<L>>,
     /// The measurement error, held over the step.
     pub error: State<Lanes<L>>,
     /// Lanes whose control is sampled, and the input they hold.
@@ -78,23 +75,14 @@ pub struct Drive<'a, const L: usize, P> {
 }
 
 impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
-    /// theta_sigma a time tau after the step's start.
-    #[inline(always)]
-    fn theta_at(&self, tau: Lanes<L>) -> Lanes<L> {
-        match &self.turn {
-            Some(turn) => turn.at(tau),
-            None => self.theta_sigma,
-        }
-    }
-
     /// The controller's output at state z (as measured), through the wheels, ignoring the hold;
-    /// `heading` is (sin, cos) of z's theta; at the step's start.
+    /// `heading` is (sin, cos) of z's theta.
     #[inline(always)]
     pub fn control(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> Vector2<Lanes<L>> {
-        self.control_to(z, heading, self.theta_at(Lanes::splat(0.0)))
+        self.control_to(z, heading, self.theta_sigma)
     }
 
-    /// [`Drive::control`] pulling the heading to `theta_sigma`.
+    /// [`Drive::control`] with the heading pulled to `theta_sigma`.
     #[inline(always)]
     fn control_to(
         &self,
@@ -118,16 +106,21 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
         }
     }
 
-    /// The input the plant receives at state z, whose heading is `heading` = (sin, cos), a time
-    /// tau after the step's start.
+    /// The input the plant receives at state z, whose heading is `heading` = (sin, cos).
     #[inline(always)]
-    pub fn input(
+    pub fn input(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> Vector2<Lanes<L>> {
+        self.input_to(z, heading, self.theta_sigma)
+    }
+
+    /// [`Drive::input`] with the heading pulled to `theta_sigma`.
+    #[inline(always)]
+    pub fn input_to(
         &self,
         z: &State<Lanes<L>>,
         heading: (Lanes<L>, Lanes<L>),
-        tau: Lanes<L>,
+        theta_sigma: Lanes<L>,
     ) -> Vector2<Lanes<L>> {
-        let u = self.control_to(z, heading, self.theta_at(tau));
+        let u = self.control_to(z, heading, theta_sigma);
         if self.options.sampled {
             let pick = |j: usize| Lanes::select(self.sampled, self.held[j], u[j]);
             Vector2::new(pick(0), pick(1))
@@ -155,7 +148,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
     #[inline(always)]
     pub fn first_stage(&self, s: &State<Lanes<L>>) -> FirstStage<L> {
         let heading = s[THETA].sin_cos();
-        let u = self.input(s, heading, Lanes::splat(0.0));
+        let u = self.input(s, heading);
         (self.plant.derivative_with(s, u, heading), u, heading)
     }
 }
@@ -164,6 +157,41 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
 pub type FirstStage<const L: usize> = (State<Lanes<L>>, Vector2<Lanes<L>>, (Lanes<L>, Lanes<L>));
 
 impl<const L: usize, P: Potential<Lanes<L>>> HeadingField<Lanes<L>> for Drive<'_, L, P> {
+    #[inline(always)]
+    fn eval_with(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> State<Lanes<L>> {
+        let u = self.input(z, heading);
+        self.plant.derivative_with(z, u, heading)
+    }
+
+    /// The dissipation b v^2 + b_w w^2 of (6)'s damping: what (10) and its w twin lose.
+    #[inline(always)]
+    fn rate(&self, z: &State<Lanes<L>>) -> Lanes<L> {
+        self.law.rate(z)
+    }
+}
+
+/// A pack's drive over one step in which theta_sigma turns (the rotating supervisor,
+/// rotating.rs): every RK4 stage pulls the heading to theta_ref at the stage's own time. A
+/// wrapper of its own, so that the held reference of the switching supervisors runs the very
+/// code it ran before.
+pub struct Turning<'a, 'b, const L: usize, P> {
+    pub drive: &'a Drive<'b, L, P>,
+    pub turn: Turn<L>,
+}
+
+impl<const L: usize, P: Potential<Lanes<L>>> Turning<'_, '_, L, P> {
+    /// The first RK4 stage (at the step's start), as [`Drive::first_stage`].
+    #[inline(always)]
+    pub fn first_stage(&self, s: &State<Lanes<L>>) -> FirstStage<L> {
+        let heading = s[THETA].sin_cos();
+        let u = self
+            .drive
+            .input_to(s, heading, self.turn.at(Lanes::splat(0.0)));
+        (self.drive.plant.derivative_with(s, u, heading), u, heading)
+    }
+}
+
+impl<const L: usize, P: Potential<Lanes<L>>> HeadingField<Lanes<L>> for Turning<'_, '_, L, P> {
     /// The field at the step's start.
     #[inline(always)]
     fn eval_with(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> State<Lanes<L>> {
@@ -177,13 +205,12 @@ impl<const L: usize, P: Potential<Lanes<L>>> HeadingField<Lanes<L>> for Drive<'_
         heading: (Lanes<L>, Lanes<L>),
         tau: Lanes<L>,
     ) -> State<Lanes<L>> {
-        let u = self.input(z, heading, tau);
-        self.plant.derivative_with(z, u, heading)
+        let u = self.drive.input_to(z, heading, self.turn.at(tau));
+        self.drive.plant.derivative_with(z, u, heading)
     }
 
-    /// The dissipation b v^2 + b_w w^2 of (6)'s damping: what (10) and its w twin lose.
     #[inline(always)]
     fn rate(&self, z: &State<Lanes<L>>) -> Lanes<L> {
-        self.law.rate(z)
+        self.drive.rate(z)
     }
 }

@@ -13,7 +13,7 @@ use crate::balance::Balance;
 use crate::baseline::{PolarGains, PolarLaw};
 use crate::claims::{Claims, Margins, Switch, premise_slack};
 use crate::control::{ControlLaw, Gains};
-use crate::drive::{Drive, Law, Options};
+use crate::drive::{Drive, Law, Options, Turning};
 use crate::integrator::rk4_step_from;
 use crate::model::{Plant, State, THETA, V, X, Y};
 use crate::params::{Controller, Robot, Settings};
@@ -359,10 +359,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
             switch: decision.switch & step.instant[i] & self.supervised,
             drift: step.drift[i],
             seen_inside,
-            turning: match &step.rotation {
-                Some(rotation) => rotation.due(i, k, seen_inside) & step.instant[i],
-                None => false,
-            },
+            turning: step.turning[i],
         }
     }
 
@@ -408,6 +405,8 @@ struct Step<const L: usize> {
     /// lane's run ended at.
     rotation: Option<Rotation<L>>,
     k_end: [u64; L],
+    /// This step's lanes that the rotating supervisor must attend to.
+    turning: [bool; L],
 }
 
 impl<const L: usize> Step<L> {
@@ -699,6 +698,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         drift: [0.0; L],
         rotation: None,
         k_end: [settings.n_steps(); L],
+        turning: [false; L],
     };
     let mut drive = Drive {
         plant,
@@ -706,7 +706,6 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         wheels: &wheels,
         options,
         theta_sigma: step.signal.theta_sigma,
-        turn: None,
         error: State::from_element(Lanes::splat(0.0)),
         sampled: std::array::from_fn(|i| n_c[i] > 0),
         held: Vector2::from_element(Lanes::splat(0.0)),
@@ -724,7 +723,6 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             std::array::from_fn(|i| seen.0[i] <= pack.supervisor.level[i]),
             dt,
         );
-        drive.turn = Some(rotation.turn(1));
         step.rotation = Some(rotation);
     }
     if options.sampled {
@@ -745,12 +743,22 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             return None;
         }
         drive.theta_sigma = step.signal.theta_sigma;
-        if let Some(rotation) = &step.rotation {
-            drive.turn = Some(rotation.turn(k));
-        }
-        let (k1, u1, heading) = drive.first_stage(&s);
+        let (u1, (next, lost)) = match &step.rotation {
+            None => {
+                let (k1, u1, heading) = drive.first_stage(&s);
+                (u1, rk4_step_from(&drive, &s, heading, k1, dt))
+            }
+            Some(rotation) => {
+                // theta_ref at every stage's time (rotating.rs)
+                let turning = Turning {
+                    drive: &drive,
+                    turn: rotation.turn(k),
+                };
+                let (k1, u1, heading) = turning.first_stage(&s);
+                (u1, rk4_step_from(&turning, &s, heading, k1, dt))
+            }
+        };
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
-        let (next, lost) = rk4_step_from(&drive, &s, heading, k1, dt);
         s = next;
         step.balance.dissipated += lost;
         step.instant = pack.instants(k);
@@ -762,6 +770,13 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             .balance
             .energy(&s, m.kappa_v, m.phi, step.signal.theta_sigma);
         step.drift = step.balance.drift(energy);
+        if let Some(rotation) = &step.rotation {
+            // outside the lane loop below, which stays branch-free; a plain loop, no closure
+            for i in 0..L {
+                let inside = m.seen.0.0[i] <= pack.supervisor.level[i];
+                step.turning[i] = rotation.due(i, k, inside) & step.instant[i];
+            }
+        }
 
         // The common case is branch-free over the lanes; a lane that switches, stops, crosses
         // the boundary of L_{delta_o^2} or breaks the balance takes the slow path.
@@ -794,7 +809,8 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         if options.sampled {
             drive.theta_sigma = step.signal.theta_sigma;
             if let Some(rotation) = &step.rotation {
-                drive.turn = Some(rotation.turn(k + 1)); // the input held from t_k
+                // the input held from t_k pulls to theta_ref(t_k)
+                drive.theta_sigma = Lanes::from_fn(|i| rotation.theta_ref(i, k));
             }
             drive.resample(&s, &step.instant, pack.n);
         }
