@@ -267,7 +267,7 @@ mod tests {
         // inside the halting step the stages turn up to stop, then hold it
         let before = one(omega, theta_1, theta_1, false).turn(k);
         let (start, end) = (before.at(Lanes([0.0])).0[0], before.at(Lanes([DT])).0[0]);
-        assert!(start < stop && end > stop);
+        assert!(start < stop && end >= stop);
         assert_eq!(r.turn(4000).at(Lanes([0.5 * DT])).0[0], stop);
     }
 

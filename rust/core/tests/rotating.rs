@@ -81,9 +81,9 @@ fn rk4_stays_fourth_order_with_the_turning_reference_taken_at_every_stage() {
 fn a_reference_that_stands_still_is_the_switching_run_bit_for_bit() {
     // starts in L heading theta_1 with sigma = 1: the halt is armed on theta_1 itself at t = 0,
     // and the dwell supervisor never switches there (condition 3) fails)
-    let start = [("x0", 0.05), ("y0", 0.03), ("theta0", -1.0), ("w0", 0.5)];
-    let mut rows = FIG5.to_vec();
-    rows.extend(start);
+    // the first override of a column wins (common::robots): the start before fig5's
+    let mut rows = vec![("x0", 0.05), ("y0", 0.03), ("theta0", -1.0), ("w0", 0.5)];
+    rows.extend(FIG5);
     let mut rot = rotating(1e-3, 2.0);
     rot.record_every = Some(20);
     let mut dwell = rot.clone();
@@ -132,21 +132,23 @@ fn a_rotating_batch_is_bit_identical_across_threads_and_kernels() {
     let mut stream = common::Stream(5);
     let rows: Vec<Vec<(&str, f64)>> = (0..37) // not a multiple of any pack width
         .map(|_| {
-            let mut row = FIG5.to_vec();
-            row.extend([
+            let sign = if stream.next() < 0.5 { -1.0 } else { 1.0 };
+            let mut row = vec![
                 ("x0", stream.uniform(-1.0, 1.0)),
                 ("y0", stream.uniform(-1.0, 1.0)),
                 ("b", stream.uniform(150.0, 300.0)),
-                (
-                    "omega_r",
-                    stream.uniform(2.0, 12.0) * if stream.next() < 0.5 { -1.0 } else { 1.0 },
-                ),
-            ]);
+                ("omega_r", stream.uniform(2.0, 12.0) * sign),
+            ];
+            row.extend(FIG5); // after: the first override of a column wins
             row
         })
         .collect();
     let refs: Vec<&[(&str, f64)]> = rows.iter().map(Vec::as_slice).collect();
     let robots = common::robots(&refs, &settings).unwrap();
+    let cancel = AtomicBool::new(false);
+    let runs = passwmr_core::run_batch(&robots, &settings, Some(1), &cancel).unwrap();
+    let halts: u64 = runs.iter().map(|r| r.outcome.n_stop).sum();
+    assert!(halts >= 20, "the check needs lanes that halt: {halts}");
     common::assert_bit_identical_across_threads_and_kernels(&robots, &settings);
 }
 
