@@ -29,6 +29,7 @@ pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
         log_switches: 1000,
         record_every: None,
         world: None,
+        switching: passwmr_core::Switching::Event,
     }
 }
 
@@ -71,6 +72,27 @@ impl Stream {
     pub fn uniform(&mut self, low: f64, high: f64) -> f64 {
         low + (high - low) * self.next()
     }
+}
+
+/// n random robots (start, b, theta2, d and tau_d drawn from the stream of `seed`), the rest the
+/// defaults.
+pub fn random_robots(n: usize, settings: &Settings, seed: u64) -> Vec<Robot> {
+    let mut stream = Stream(seed);
+    let rows: Vec<Vec<(&str, f64)>> = (0..n)
+        .map(|_| {
+            vec![
+                ("x0", stream.uniform(-2.0, 2.0)),
+                ("y0", stream.uniform(-2.0, 2.0)),
+                ("theta0", stream.uniform(-3.1, 3.1)),
+                ("b", stream.uniform(0.5, 3.0)),
+                ("theta2", stream.uniform(0.6, 1.5)),
+                ("d", stream.uniform(0.0, 0.3)),
+                ("tau_d", stream.uniform(0.0, 1.0)),
+            ]
+        })
+        .collect();
+    let refs: Vec<&[(&str, f64)]> = rows.iter().map(Vec::as_slice).collect();
+    robots(&refs, settings).unwrap()
 }
 
 /// The fig4 preset's robot (python/passwmr/presets.py): m = 1, b = 106, k_v = 2e4
