@@ -10,7 +10,11 @@ use passwmr_core::{Kernel, SupervisorKind, Switching, run_batch_with, run_robot}
 
 #[test]
 fn located_switches_do_not_depend_on_pack_mates_threads_or_kernel() {
-    for supervisor in [SupervisorKind::Theorem, SupervisorKind::Dwell] {
+    for supervisor in [
+        SupervisorKind::Theorem,
+        SupervisorKind::Dwell,
+        SupervisorKind::Strict,
+    ] {
         let mut settings = common::settings(supervisor, 2e-3, 12.0);
         settings.record_every = Some(100);
         let robots = common::random_robots(37, &settings, 11); // not a multiple of any pack width
