@@ -119,7 +119,7 @@ def test_a_missing_or_zero_rate_is_refused_by_name():
 
 def test_a_team_is_refused_the_rotating_supervisor():
     team = passwmr.presets.get("fig6")
-    with pytest.raises(InvalidInputError, match='supervisor = "rotating": a team'):
+    with pytest.raises(InvalidInputError, match=r'^supervisor = "rotating": expected "theorem" or "dwell"'):
         passwmr.simulate_team(team.robots, **{**team.settings, "supervisor": "rotating", "t_end": 0.1})
 
 

@@ -4,17 +4,15 @@ different spec refused, and the dataset's schema as pandas and pyarrow read it."
 from __future__ import annotations
 
 import json
-import os
-import signal
-import subprocess
+import shutil
 import sys
-import time
 
 import numpy as np
 import pandas as pd
 import pyarrow.dataset as pads
 import pyarrow.parquet as pq
 import pytest
+from interrupt import kill_then_resume
 
 import passwmr
 from passwmr import InvalidInputError
@@ -126,6 +124,23 @@ def test_a_directory_holding_a_different_sweep_is_refused(reference):
     runner.run(parse(SPEC), reference.root, progress=False)  # the same spec: nothing to do, accepted
 
 
+def test_a_directory_of_an_earlier_version_is_refused(reference, tmp_path):
+    # 0.2.0 switched on the grid and wrote no sweep.switching, which now parses as "event": only the
+    # version tells its directory apart, and resuming it would mix grid and located switches
+    out = tmp_path / "old"
+    shutil.copytree(reference.root, out)
+    toml = out / "sweep.toml"
+    ours = f'passwmr = "{passwmr.__version__}"'
+    text = toml.read_text()
+    assert ours in text and passwmr.__version__ != "0.2.0"
+    lines = [line for line in text.replace(ours, 'passwmr = "0.2.0"').splitlines()
+             if not line.startswith("switching = ")]  # fmt: skip
+    toml.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InvalidInputError) as info:
+        runner.run(parse(SPEC), out, progress=False)
+    assert f"run.passwmr = '0.2.0' there, '{passwmr.__version__}' here" in str(info.value)
+
+
 def test_a_directory_that_is_not_a_sweep_is_refused(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
     with pytest.raises(InvalidInputError, match=r"not empty and holds no sweep\.toml"):
@@ -150,32 +165,8 @@ def test_resume_after_sigkill_gives_the_uninterrupted_dataset(tmp_path):
         "--chunk",
         "16",
     ]
-    env = {**os.environ, "PYTHONHASHSEED": "0"}
-    seen = 0
-    for _ in range(2):  # two kills, each as soon as the run has written a part of its own
-        proc = subprocess.Popen(command, stderr=subprocess.DEVNULL, env=env)
-        try:
-            deadline = time.monotonic() + 120
-            while len(list((out / "robots").glob("part-*.parquet"))) <= seen:
-                assert proc.poll() is None, "the sweep ended before it wrote a part"
-                assert time.monotonic() < deadline, "no part written in 120 s"
-                time.sleep(0.005)
-            assert proc.poll() is None, "the sweep finished before it could be killed; make RESUME larger"
-        finally:
-            proc.send_signal(signal.SIGKILL)
-            proc.wait()
-        parts = sorted((out / "robots").glob("part-*.parquet"))
-        assert seen < len(parts) < parse(RESUME).n_robots // 16
-        seen = len(parts)
-        for part in parts:  # no partial file is ever visible
-            pq.read_table(part)
-    kept = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in (out / "robots").glob("part-*.parquet")}
-    subprocess.run(command, check=True, stderr=subprocess.DEVNULL, env=env)
+    kill_then_resume(command, out / "robots", kills=2, n_chunks=parse(RESUME).n_robots // 16)
     resumed = load(out)
-    for name, stamp in kept.items():  # finished chunks were kept, not run again
-        path = out / "robots" / name
-        assert (path.stat().st_ino, path.stat().st_mtime_ns) == stamp
-    assert not list(out.rglob(".*.tmp"))
 
     whole = tmp_path / "whole"
     runner.run(parse(RESUME), whole, chunk=100, progress=False)

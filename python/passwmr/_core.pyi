@@ -17,10 +17,12 @@ __all__ = [
     "validate_team",
 ]
 
-COLUMNS: list[str]
+# (name, default or None, unit, rule, doc): passwmr.COLUMNS is built from it
+COLUMNS: list[tuple[str, float | None, str, str, str]]
 CONTROLLERS: list[str]
 SUPERVISORS: list[str]
-TEAM_COLUMNS: list[str]
+# (name, default or None, unit, rule, doc, level): passwmr.team.COLUMNS is built from it
+TEAM_COLUMNS: list[tuple[str, float | None, str, str, str, str]]
 __version__: str
 
 _Columns = dict[str, npt.NDArray[np.float64]]
@@ -37,6 +39,7 @@ def simulate(
     threads: int | None,
     controller: str = "switching",
     world: dict[str, object] | None = None,
+    switching: str = "event",
 ) -> tuple[_Table, _Table, _Table | None]: ...
 def validate(
     columns: _Columns,
@@ -48,6 +51,7 @@ def validate(
     threads: int | None,
     controller: str = "switching",
     world: dict[str, object] | None = None,
+    switching: str = "event",
 ) -> None: ...
 def cm_bound(
     k_v: npt.NDArray[np.float64],

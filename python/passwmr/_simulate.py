@@ -16,6 +16,7 @@ import os
 import numpy as np
 
 from ._core import simulate as _core_simulate
+from ._core import validate as _core_validate
 from ._result import Result, build
 from ._robots import to_columns
 from ._types import Robots
@@ -44,23 +45,44 @@ def simulate(
     threads: int | None = None,
     controller: str = "switching",
     world: SphereWorld | None = None,
+    switching: str = "event",
 ) -> Result:
     """Integrate every robot of `robots` under the control law (6) and the chosen supervisor.
 
     `robots` is a DataFrame, or a mapping of column to a scalar or a 1-D array (scalars
     broadcast); see `passwmr.COLUMNS` and `passwmr.DEFAULTS`. A DataFrame's index is the index
-    of the summary. `supervisor` is "theorem" (conditions 1)-3) of Theorem 1 plus the dwell tau_d)
-    or "dwell" (condition 3) and the dwell, as in the paper's simulations), or "rotating" (no
-    switch: theta_ref turns at the column omega_r until in L, then halts on theta1 + 2 pi n; the
-    rotating submanifold of Sec. IV). `threads=None` uses
+    of the summary. `supervisor` is "theorem" (conditions 1)-3) of Theorem 1 plus the dwell tau_d),
+    "dwell" (condition 3) and the dwell, as in the paper's simulations), "strict" ("theorem" plus
+    condition 4): kappa_v + phi_v below phi_v at the last switch) or "rotating" (no switch:
+    theta_ref turns at the column omega_r until in L, then halts on theta1 + 2 pi n; the rotating
+    submanifold of Sec. IV). `threads=None` uses
     every core; the results do not depend on it. `controller="polar"` runs the baseline (a polar
     posture law with an inner velocity loop) instead of the switching law.
     `world=SphereWorld(...)` adds circular obstacles: the navigation potential is then Rimon and
     Koditschek's, and a robot that leaves the free space ends with status "collided".
+    `switching="event"` switches at the instant inside the step where the supervisor's conditions
+    come to hold and takes t_enter at the crossing of the level set; `"grid"` does both at the
+    step's end (a sampled-data supervisor running every dt).
     docs/semantics.md defines every output column and the robustness options (estimates, torque
     limit, sensor noise, sampled-data control); the run takes n_steps = round(t_end/dt) steps, so
     it ends at n_steps*dt, and its limits are in "Limits of a run" there.
     """
+    columns, summary, switches, trajectory = run_columns(
+        robots, dt=dt, t_end=t_end, supervisor=supervisor, decouple=decouple, log_switches=log_switches,
+        record_every=record_every, threads=threads, controller=controller, world=world,
+    )  # fmt: skip
+    result = build(columns, summary, switches, trajectory, handed_over=True)
+    if hasattr(robots, "index") and hasattr(robots, "columns"):  # a DataFrame: keep its index
+        result.summary.index = robots.index.copy()
+    return result
+
+
+def run_columns(
+    robots, *, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller, world
+) -> tuple[dict, dict, dict, dict | None]:
+    """`simulate` without its result frames: the input columns (to_columns, compact) and the core's
+    summary, switches and trajectory dictionaries of numpy arrays (the status a list of str). The
+    sweep hands these to Arrow itself: a frame per call cost more than the core on short horizons."""
     args = settings(dt, t_end, decouple, log_switches, record_every, threads)
     columns = to_columns(robots, compact=True)
     n = max(len(v) for v in columns.values())
@@ -72,12 +94,21 @@ def simulate(
         summary, switches, trajectory = _core_simulate(
             columns, args["dt"], args["t_end"], str(supervisor), args["decouple"],
             args["log_switches"], args["record_every"], args["threads"], str(controller),
-            None if world is None else world.as_dict(),
+            None if world is None else world.as_dict(), str(switching),
         )  # fmt: skip
-    result = build(columns, summary, switches, trajectory, handed_over=True)
-    if hasattr(robots, "index") and hasattr(robots, "columns"):  # a DataFrame: keep its index
-        result.summary.index = robots.index.copy()
-    return result
+    return columns, summary, switches, trajectory
+
+
+def validate_columns(robots, *, dt, t_end, supervisor, log_switches, threads, controller, world) -> None:
+    """Refuse what `simulate` would refuse of these robots and settings, without running them (the
+    core's own checks: the columns, the settings, the step guard, the bound (15))."""
+    args = settings(dt, t_end, True, log_switches, None, threads)
+    with core_errors():
+        _core_validate(
+            to_columns(robots, compact=True), args["dt"], args["t_end"], str(supervisor),
+            args["log_switches"], None, args["threads"], controller=str(controller),
+            world=None if world is None else world.as_dict(),
+        )  # fmt: skip
 
 
 class core_errors:

@@ -78,15 +78,17 @@ def _refuse_what_the_twin_lacks(p, world, controller):
                                     "sampled control (the core does)")  # fmt: skip
 
 
-def simulate(robots, *, dt=1e-3, t_end=30.0, decouple=True, log_switches=64, record_every=None,
-             threads=None, controller="switching", world=None) -> _result.Result:  # fmt: skip
+def simulate(robots, *, dt=1e-3, t_end=30.0, decouple=True, log_switches=64, record_every=None, threads=None,
+             controller="switching", world=None, switching="event") -> _result.Result:  # fmt: skip
     """Reference twin of `passwmr.simulate(robots, supervisor="rotating", ...)`: the same columns
-    (no switch is logged; threads is accepted and ignored)."""
+    (no switch is logged; threads is accepted and ignored). `switching` is validated and changes
+    nothing: there is no switch to locate, and t_enter stays on the grid (docs/semantics.md)."""
     from . import _core
 
     columns = to_columns(robots)
     _core.validate(columns, dt, t_end, "rotating", log_switches, record_every, threads,
-                   controller=controller, world=None if world is None else world.as_dict())  # fmt: skip
+                   controller=controller, world=None if world is None else world.as_dict(),
+                   switching=switching)  # fmt: skip
     p = dict(columns)
     _refuse_what_the_twin_lacks(p, world, controller)
     n = p["x0"].shape[0]

@@ -14,7 +14,8 @@ use crate::baseline::{PolarGains, PolarLaw};
 use crate::claims::{Claims, Margins, Switch, premise_slack};
 use crate::control::{ControlLaw, Gains};
 use crate::drive::{Drive, Law, Options, Turning};
-use crate::integrator::rk4_step_from;
+use crate::events::{Hermite, Switching, TOLERANCE, crossing, onset};
+use crate::integrator::{HeadingField, rk4_step_by, rk4_step_from};
 use crate::model::{Plant, State, THETA, V, X, Y};
 use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
@@ -23,7 +24,7 @@ use crate::rotating::Rotation;
 use crate::sensor::PackSensor;
 use crate::sphere_world::SphereWorld;
 use crate::subnormal::flush_subnormals;
-use crate::supervisor::{Decision, PackSupervisor, Reference};
+use crate::supervisor::{Decision, PackSupervisor, Reference, STRICT_BELOW, SupervisorKind};
 
 pub use crate::balance::ENERGY_TOLERANCE;
 
@@ -160,6 +161,43 @@ fn lane_at<const L: usize>(
     f(Lanes::splat(x), Lanes::splat(y)).0[i]
 }
 
+/// The first step k with k dt >= t (the step in which a dwell ending at t ends).
+fn first_step_at(t: f64, dt: f64) -> u64 {
+    if !(t / dt < 1e18) {
+        return u64::MAX; // beyond any run
+    }
+    let mut k = (t / dt).ceil().max(0.0) as u64;
+    while k > 0 && (k - 1) as f64 * dt >= t {
+        k -= 1;
+    }
+    while (k as f64 * dt) < t {
+        k += 1;
+    }
+    k
+}
+
+/// Where g (of the state) crosses from > 0 to <= 0 on the piece p, from its start.
+fn enter_crossing(p: &Hermite, g: impl Fn(State) -> f64) -> f64 {
+    crossing(|h| g(p.at(h)), 0.0, p.h, TOLERANCE * p.h)
+}
+
+/// Lane i's dense output of a piece of length h, from its ends and their derivatives.
+#[inline(always)]
+fn hermite<const L: usize>(
+    i: usize,
+    (s0, f0): (&State<Lanes<L>>, &State<Lanes<L>>),
+    (s1, f1): (&State<Lanes<L>>, &State<Lanes<L>>),
+    h: f64,
+) -> Hermite {
+    Hermite {
+        s0: lane_state(s0, i),
+        f0: lane_state(f0, i),
+        s1: lane_state(s1, i),
+        f1: lane_state(f1, i),
+        h,
+    }
+}
+
 /// Run up to L robots together over [0, t_end]; None if `cancel` was raised meanwhile.
 /// Inlined into each CPU-feature variant of the batch runner, so that its lane loops are
 /// compiled for that instruction set.
@@ -186,8 +224,16 @@ pub fn run_pack<const L: usize>(
 /// normal (cos, sin) theta_sigma of M_sigma.
 struct Signal<const L: usize> {
     sigma: [u8; L],
-    /// The step of the last switch (0 before any).
-    k_last: [u64; L],
+    /// The dwell ends at step k_due (grid: the last switch's step + n_d); a located lane's at
+    /// the instant `due` (the last switch's instant + tau_d).
+    k_due: [u64; L],
+    due: [f64; L],
+    n_d: [u64; L],
+    tau_d: [f64; L],
+    /// phi_v as the supervisor saw it at the last switch (+inf before the first): condition 4).
+    phi_last: [f64; L],
+    located: [bool; L],
+    dt: f64,
     /// Per lane, theta_1 and theta_2 and their normals, indexed by sigma - 1.
     theta: [[f64; 2]; L],
     normals: [[(f64, f64); 2]; L],
@@ -197,11 +243,24 @@ struct Signal<const L: usize> {
 
 impl<const L: usize> Signal<L> {
     #[inline(always)]
-    fn new(robots: &[Robot]) -> Self {
+    fn new(robots: &[Robot], n_d: [u64; L], located: [bool; L], dt: f64) -> Self {
         let theta: [[f64; 2]; L] = std::array::from_fn(|i| pad(robots, i).theta);
+        let tau_d: [f64; L] = std::array::from_fn(|i| pad(robots, i).tau_d);
         let mut signal = Self {
             sigma: std::array::from_fn(|i| pad(robots, i).sigma0),
-            k_last: [0; L],
+            k_due: std::array::from_fn(|i| {
+                if located[i] {
+                    first_step_at(tau_d[i], dt)
+                } else {
+                    n_d[i]
+                }
+            }),
+            due: tau_d,
+            n_d,
+            tau_d,
+            phi_last: [f64::INFINITY; L],
+            located,
+            dt,
             theta,
             normals: theta.map(|lane| {
                 lane.map(|theta| {
@@ -224,11 +283,17 @@ impl<const L: usize> Signal<L> {
         (self.normal.0.0[i], self.normal.1.0[i]) = self.normals[i][j];
     }
 
-    /// Lane i switches at step k.
+    /// Lane i switches in step k, at the instant t (k dt on the grid).
     #[inline(always)]
-    fn flip(&mut self, i: usize, k: u64) {
+    fn flip(&mut self, i: usize, k: u64, t: f64) {
         self.sigma[i] = 3 - self.sigma[i];
-        self.k_last[i] = k;
+        if self.located[i] {
+            self.due[i] = t + self.tau_d[i];
+            self.k_due[i] = first_step_at(self.due[i], self.dt);
+        } else {
+            // k - k_last >= n_d, as k >= k_due (saturating: a dwell beyond any run)
+            self.k_due[i] = k.saturating_add(self.n_d[i]);
+        }
         self.point(i);
     }
 }
@@ -254,10 +319,15 @@ struct Pack<'a, const L: usize, P> {
     supervised: bool,
     /// Some robot's controller model differs from its plant.
     mismatched: bool,
+    /// The lanes whose switches and entry into L_{delta_o^2} are located inside the step
+    /// (`switching = "event"`, continuous and noise-free); `events`: any of them.
+    located: [bool; L],
+    events: bool,
 }
 
 /// What a step measures of the pack's state: phi_v, kappa_v and dist((x, y), M_sigma) of the
 /// true state (for the claims), and what the supervisor sees (the measured state, m_hat).
+#[derive(Clone, Copy)]
 struct Measures<const L: usize> {
     phi: Lanes<L>,
     kappa_v: Lanes<L>,
@@ -272,6 +342,19 @@ struct At<'a, const L: usize> {
     t: f64,
     s: &'a State<Lanes<L>>,
     m: Measures<L>,
+}
+
+/// Step k's start, from which a step split at an event is redone: kept only by packs with
+/// located lanes, so that a grid pack's step copies nothing.
+struct Start<const L: usize> {
+    s: State<Lanes<L>>,
+    k1: State<Lanes<L>>,
+    u1: Vector2<Lanes<L>>,
+    heading: (Lanes<L>, Lanes<L>),
+    effort: Lanes<L>,
+    dissipated: Lanes<L>,
+    /// The balance's largest drift before the step: a split step's drift is the one after it.
+    drift_max: [f64; L],
 }
 
 /// What the run sees of one lane after a step.
@@ -348,7 +431,8 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
         let sigma = step.signal.sigma[i];
         // lane i only: copying the tuple of lanes out would cost a copy per lane (measured)
         let (phi, kappa, dist) = (m.seen.0.0[i], m.seen.1.0[i], m.seen.2.0[i]);
-        let decision = sv.decide(k - step.signal.k_last[i], sigma, phi, kappa, dist);
+        let dwelt = k >= step.signal.k_due[i];
+        let decision = sv.decide_dwelt(dwelt, sigma, phi, kappa, dist, step.signal.phi_last[i]);
         let seen_inside = phi <= sv.level;
         Look {
             finite: s
@@ -420,6 +504,7 @@ impl<const L: usize> Step<L> {
         at: &At<'_, L>,
         look: Look,
         effort: f64,
+        piece: Option<(f64, Hermite)>,
     ) {
         let t = at.t;
         if !look.finite {
@@ -436,7 +521,16 @@ impl<const L: usize> Step<L> {
             self.k_end[i] = at.k;
             return;
         }
-        self.claims[i].on_step(t, look.now_inside);
+        match piece {
+            // located: the entry at the crossing of phi_v = delta_o^2 on the step's dense
+            // output (of its piece after a switch), from t0
+            Some((t0, p)) if look.now_inside & !self.claims[i].inside() => {
+                let level = pack.supervisor.level[i];
+                let phi = |z: State| lane_at(|x, y| pack.potential.phi_v(x, y), i, z[X], z[Y]);
+                self.claims[i].on_cross(t0 + enter_crossing(&p, |z| phi(z) - level), true);
+            }
+            _ => self.claims[i].on_step(t, look.now_inside),
+        }
         if let (true, Some(rotation)) = (look.turning, &mut self.rotation) {
             rotation.on_step(i, at.k, look.seen_inside);
         }
@@ -448,8 +542,9 @@ impl<const L: usize> Step<L> {
         }
     }
 
-    /// Lane i switches at step k: the new signal, a new segment of the balance, and what the
-    /// claims and the log keep of the switch.
+    /// Lane i switches in step k at the instant `at.t`, in the state `at.s` (at t_k on the grid,
+    /// inside the step where located): the new signal, a new segment of the balance, and what
+    /// the claims and the log keep of the switch.
     #[inline(always)]
     fn switch<P: Potential<Lanes<L>>>(
         &mut self,
@@ -462,7 +557,8 @@ impl<const L: usize> Step<L> {
         let (x, y) = (s[X].0[i], s[Y].0[i]);
         let (phi, kappa_v, dist) = (m.phi.0[i], m.kappa_v.0[i], m.dist.0[i]);
         let signal = &mut self.signal;
-        signal.flip(i, k);
+        signal.flip(i, k, t);
+        signal.phi_last[i] = m.seen.0.0[i];
         let energy = self.balance.energy(s, m.kappa_v, m.phi, signal.theta_sigma);
         self.balance.rebase(i, energy.0[i]);
         let normal = signal.normals[i][usize::from(signal.sigma[i] - 1)];
@@ -502,6 +598,205 @@ impl<const L: usize> Step<L> {
             ratio,
             premise,
         });
+    }
+
+    /// Events (docs/semantics.md, "Switching instants"): located lanes whose supervisor says
+    /// "switch" at t_k have the instant located as the latest crossing of its conditions on the
+    /// step's dense output; where it falls inside the step, the step is redone (RK4 to t*, the
+    /// switch there, RK4 to t_k) and its effort and dissipation summed over the pieces. Returns
+    /// the dense output (its start time and piece) on which each located lane's entry into
+    /// L_{delta_o^2} is to be located.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn locate<P: Potential<Lanes<L>>>(
+        &mut self,
+        pack: &Pack<'_, L, P>,
+        drive: &mut Drive<'_, L, P>,
+        k: u64,
+        start: &Start<L>,
+        s: &mut State<Lanes<L>>,
+        effort: &mut Lanes<L>,
+        looks: &mut [Look; L],
+    ) -> [Option<(f64, Hermite)>; L] {
+        let mut pieces: [Option<(f64, Hermite)>; L] = [None; L];
+        let wanted = |i: usize| {
+            let l = looks[i];
+            pack.located[i]
+                & !self.done[i]
+                & l.finite
+                & (l.switch | (l.now_inside != self.claims[i].inside()))
+        };
+        if !(0..pack.n).any(wanted) {
+            return pieces;
+        }
+        let dt = pack.dt;
+        let t_prev = (k - 1) as f64 * dt;
+        // the dense output's end derivative, under the signal the step ran with
+        let f_end = drive.eval_with(s, s[THETA].sin_cos());
+        let mut split = [false; L];
+        let mut tau = [0.0f64; L];
+        let mut premise_at = [false; L];
+        for i in (0..pack.n).filter(|&i| wanted(i)) {
+            let p = hermite(i, (&start.s, &start.k1), (s, &f_end), dt);
+            pieces[i] = Some((t_prev, p));
+            if !looks[i].switch {
+                continue;
+            }
+            let robot = &pack.robots[i];
+            let sup = pack.supervisor.lane(i);
+            let normal = (
+                Lanes::splat(self.signal.normal.0.0[i]),
+                Lanes::splat(self.signal.normal.1.0[i]),
+            );
+            let dist_at = |z: State| {
+                lane_at(
+                    |x, y| pack.potential.dist_along(x, y, normal),
+                    i,
+                    z[X],
+                    z[Y],
+                )
+            };
+            let phi_at = |z: State| lane_at(|x, y| pack.potential.phi_v(x, y), i, z[X], z[Y]);
+            let one = self.signal.sigma[i] == 1;
+            let c1 = |h: f64| robot.estimate.kappa_v(p.at(h)[V]) - sup.kappa_max;
+            let c2 = |h: f64| dist_at(p.at(h)) - sup.delta_m;
+            let c3 = |h: f64| {
+                if one {
+                    sup.level - phi_at(p.at(h))
+                } else {
+                    -1.0
+                }
+            };
+            let due = self.signal.due[i];
+            let dwell = |h: f64| (due - t_prev) - h;
+            let phi_last = self.signal.phi_last[i];
+            let c4 = |h: f64| {
+                let z = p.at(h);
+                robot.estimate.kappa_v(z[V]) + phi_at(z) - phi_last * (1.0 - STRICT_BELOW)
+            };
+            let onset_at = match pack.supervisor.kind {
+                SupervisorKind::Theorem => onset(&[&c1, &c2, &c3, &dwell], dt),
+                SupervisorKind::Strict => onset(&[&c1, &c2, &c3, &dwell, &c4], dt),
+                SupervisorKind::Dwell => onset(&[&c3, &dwell], dt),
+            };
+            if onset_at < dt {
+                split[i] = true;
+                tau[i] = onset_at;
+                // conditions 1)-2) as they truly held there, on what the supervisor saw
+                let z = p.at(onset_at);
+                premise_at[i] = (robot.plant.kappa_v(z[V]) <= pack.kappa_max_true[i])
+                    & (dist_at(z) <= sup.delta_m);
+            }
+        }
+        if !split.iter().any(|&x| x) {
+            return pieces;
+        }
+        let h1 = Lanes::from_fn(|i| if split[i] { tau[i] } else { 0.0 });
+        let h2 = Lanes::from_fn(|i| if split[i] { dt - tau[i] } else { 0.0 });
+        let (star, lost1) = rk4_step_by(&*drive, &start.s, start.heading, start.k1, h1);
+        // a switch at the step's start keeps its state as it is
+        let moved: [bool; L] = std::array::from_fn(|i| tau[i] > 0.0);
+        let star = State::from_fn(|j, _| Lanes::select(moved, star[j], start.s[j]));
+        let f_old = drive.eval_with(&star, star[THETA].sin_cos());
+        let m_star = pack.measures(&star, &drive.error, self.signal.normal);
+        if pack.supervisor.kind == SupervisorKind::Strict {
+            // the strict rule's guarantees need its conditions on the state the switch takes
+            // (RK4's at t*, which differs from the dense output's by O(dt^4)); where rounding
+            // misses one, the switch is at t_k, where they held
+            for i in 0..pack.n {
+                if !split[i] {
+                    continue;
+                }
+                let (phi, kappa, dist) =
+                    (m_star.seen.0.0[i], m_star.seen.1.0[i], m_star.seen.2.0[i]);
+                let sigma = self.signal.sigma[i];
+                let again = pack.supervisor.lane(i).decide_dwelt(
+                    true,
+                    sigma,
+                    phi,
+                    kappa,
+                    dist,
+                    self.signal.phi_last[i],
+                );
+                premise_at[i] = pack.premise(i, &m_star, again);
+                split[i] = again.switch;
+            }
+        }
+        let dissipated_star = start.dissipated + lost1;
+        for i in (0..pack.n).filter(|&i| split[i]) {
+            let t_star = t_prev + tau[i];
+            // the level set at the switch instant
+            let level = pack.supervisor.level[i];
+            let now_inside = m_star.phi.0[i] <= level;
+            if now_inside != self.claims[i].inside() {
+                let t_cross = if now_inside {
+                    let p = hermite(i, (&start.s, &start.k1), (&star, &f_old), tau[i]);
+                    let phi = |z: State| lane_at(|x, y| pack.potential.phi_v(x, y), i, z[X], z[Y]);
+                    t_prev + enter_crossing(&p, |z| phi(z) - level)
+                } else {
+                    t_star
+                };
+                self.claims[i].on_cross(t_cross, now_inside);
+            }
+            // the balance's new segment begins with what was dissipated up to t*
+            self.balance.dissipated.0[i] = dissipated_star.0[i];
+            let at = At {
+                k,
+                t: t_star,
+                s: &star,
+                m: m_star,
+            };
+            self.switch(pack, i, &at, premise_at[i]);
+        }
+        drive.theta_sigma = self.signal.theta_sigma;
+        let (k1_star, u_star, heading_star) = drive.first_stage(&star);
+        let (end, lost2) = rk4_step_by(&*drive, &star, heading_star, k1_star, h2);
+        let u1 = start.u1;
+        let u1_square = u1[0] * u1[0] + u1[1] * u1[1];
+        let u_star_square = u_star[0] * u_star[0] + u_star[1] * u_star[1];
+        let split_effort = start.effort + u1_square * h1 + u_star_square * h2;
+        let split_dissipated = dissipated_star + lost2;
+        for i in (0..pack.n).filter(|&i| split[i]) {
+            for j in 0..5 {
+                s[j].0[i] = end[j].0[i];
+            }
+            effort.0[i] = split_effort.0[i];
+            self.balance.dissipated.0[i] = split_dissipated.0[i];
+        }
+        // what the rest of the step sees at t_k, after the switch
+        let f_new = drive.eval_with(s, s[THETA].sin_cos());
+        let m = pack.measures(s, &drive.error, self.signal.normal);
+        let energy = self
+            .balance
+            .energy(s, m.kappa_v, m.phi, self.signal.theta_sigma);
+        let drift = self.balance.drift(energy);
+        for i in (0..pack.n).filter(|&i| split[i]) {
+            // the step's drift is that of the state it ends in, on the segment begun at t*
+            // (docs/semantics.md, "Energy balance"), not that of the step it replaced
+            let finite = s
+                .iter()
+                .fold(m.clearance.0[i] > 0.0, |f, c| f & c.0[i].is_finite());
+            self.balance
+                .retrack(i, start.drift_max[i], finite, drift[i]);
+            pieces[i] = Some((
+                t_prev + tau[i],
+                hermite(i, (&star, &k1_star), (s, &f_new), dt - tau[i]),
+            ));
+            looks[i] = Look {
+                finite,
+                now_inside: m.phi.0[i] <= pack.supervisor.level[i],
+                decision: Decision {
+                    switch: false,
+                    premise: true,
+                },
+                switch: false,
+                drift: drift[i],
+                // a located lane is never a rotating one (run_pack_in)
+                seen_inside: m.seen.0.0[i] <= pack.supervisor.level[i],
+                turning: false,
+            };
+        }
+        pieces
     }
 
     /// The state of every running lane at step k, into its trajectory.
@@ -658,6 +953,12 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         sampled: n_c.iter().any(|&p| p > 0),
         saturating: robots.iter().any(|r| r.wheels.tau_max.is_finite()),
     };
+    // noisy and sampled lanes' supervisor runs on samples: they keep the grid
+    // and the rotating supervisor has no switch to locate: its halts are exact (rotating.rs)
+    let located: [bool; L] = std::array::from_fn(|i| {
+        let r = robot(i);
+        settings.switching == Switching::Event && n_c[i] == 0 && !r.sensor.is_noisy() && !rotating
+    });
     let pack = Pack {
         robots,
         n: robots.len().min(L),
@@ -674,9 +975,11 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
         options,
         supervised,
         mismatched: robots.iter().any(|r| r.estimate != r.plant),
+        located,
+        events: located.iter().take(robots.len().min(L)).any(|&e| e),
     };
     let mut s: State<Lanes<L>> = State::from_fn(|j, _| gather(robots, |r| r.initial[j]));
-    let signal = Signal::<L>::new(robots);
+    let signal = Signal::<L>::new(robots, pack.supervisor.n_d, located, dt);
     let checked: [bool; L] = std::array::from_fn(|i| {
         let r = robot(i);
         supervised && r.n_c == 0 && !r.sensor.is_noisy() && !r.wheels.tau_max.is_finite()
@@ -743,19 +1046,34 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             return None;
         }
         drive.theta_sigma = step.signal.theta_sigma;
-        let (u1, (next, lost)) = match &step.rotation {
+        let (u1, start, (next, lost)) = match &step.rotation {
             None => {
                 let (k1, u1, heading) = drive.first_stage(&s);
-                (u1, rk4_step_from(&drive, &s, heading, k1, dt))
+                // where a step is split at an event, it is redone from here
+                // (an `if`, not bool::then: a closure here would lose the kernel's target features)
+                let start = if pack.events {
+                    Some(Start {
+                        s,
+                        k1,
+                        u1,
+                        heading,
+                        effort,
+                        dissipated: step.balance.dissipated,
+                        drift_max: step.balance.drift_max(),
+                    })
+                } else {
+                    None
+                };
+                (u1, start, rk4_step_from(&drive, &s, heading, k1, dt))
             }
             Some(rotation) => {
-                // theta_ref at every stage's time (rotating.rs)
+                // theta_ref at every stage's time (rotating.rs); rotating lanes are not located
                 let turning = Turning {
                     drive: &drive,
                     turn: rotation.turn(k),
                 };
                 let (k1, u1, heading) = turning.first_stage(&s);
-                (u1, rk4_step_from(&turning, &s, heading, k1, dt))
+                (u1, None, rk4_step_from(&turning, &s, heading, k1, dt))
             }
         };
         effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
@@ -789,7 +1107,13 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             attention |= running & (look.switch | !look.finite | crossed | breaks | look.turning);
         }
         if attention {
-            let looks: [Look; L] = std::array::from_fn(|i| pack.look(i, k, &s, &m, &step));
+            let mut looks: [Look; L] = std::array::from_fn(|i| pack.look(i, k, &s, &m, &step));
+            let pieces = match &start {
+                Some(start) => {
+                    step.locate(&pack, &mut drive, k, start, &mut s, &mut effort, &mut looks)
+                }
+                None => [None; L],
+            };
             let at = At {
                 k,
                 t: k as f64 * dt,
@@ -798,7 +1122,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>>(
             };
             for (i, &look) in looks.iter().enumerate().take(pack.n) {
                 if !step.done[i] {
-                    step.attend(&pack, i, &at, look, effort.0[i]);
+                    step.attend(&pack, i, &at, look, effort.0[i], pieces[i]);
                 }
             }
             if step.done.iter().all(|&d| d) {

@@ -11,8 +11,8 @@ use numpy::{IntoPyArray, PyReadonlyArray1};
 use passwmr_core::sphere_world::{Obstacle, World};
 use passwmr_core::supervisor;
 use passwmr_core::{
-    COLUMNS, Controller, Error, Outcome, Sample, Settings, SwitchRecord, run_columns,
-    validate_columns,
+    COLUMNS, Column, Controller, Error, Outcome, Sample, Settings, SwitchRecord, Switching,
+    run_columns, validate_columns,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -45,7 +45,7 @@ fn positive(name: &'static str, value: Option<i64>) -> Result<Option<usize>, Err
 }
 
 /// `"a" or "b"`: the names a setting accepts, as its error lists them.
-fn one_of(names: &[&str]) -> String {
+pub(crate) fn one_of(names: &[&str]) -> String {
     let quoted: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
     quoted.join(" or ")
 }
@@ -76,6 +76,8 @@ pub(crate) fn parse_settings(
         record_every: positive("record_every", record_every)?,
         world: None,
         reference,
+        // teams switch on the grid; a robot batch sets its own (settings_of)
+        switching: Switching::Grid,
     };
     let mut threads = positive("threads", threads)?;
     if threads.is_none() && FORKED.load(Ordering::Relaxed) {
@@ -104,22 +106,47 @@ fn parse_world(world: &Bound<'_, PyDict>) -> PyResult<World> {
     })
 }
 
-/// Borrow the columns of COLUMNS from the dict built by passwmr._robots.to_columns.
-fn extract_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonlyArray1<'py, f64>>> {
-    COLUMNS
-        .iter()
+/// Borrow the columns of `table` from the dict built by passwmr._robots.to_columns (or
+/// passwmr.team._columns), in the table's order; a key the table does not know is refused by name.
+pub(crate) fn extract_columns<'py>(
+    columns: &Bound<'py, PyDict>,
+    names: impl Iterator<Item = &'static str> + Clone,
+) -> PyResult<Vec<PyReadonlyArray1<'py, f64>>> {
+    let py = columns.py();
+    let arrays = names
+        .clone()
         .map(|name| {
-            let item = columns.get_item(name)?.ok_or_else(|| {
-                refused(
-                    columns.py(),
-                    name,
-                    String::new(),
-                    "this input column is missing",
-                )
-            })?;
+            let item = columns
+                .get_item(name)?
+                .ok_or_else(|| refused(py, name, String::new(), "this input column is missing"))?;
             item.extract::<PyReadonlyArray1<'py, f64>>()
         })
-        .collect()
+        .collect::<PyResult<Vec<_>>>()?;
+    // every column of the table is there: one key more is one the core does not know
+    if columns.len() > arrays.len() {
+        for key in columns.keys() {
+            let key: String = key.extract()?;
+            passwmr_core::columns::position(names.clone(), &key).map_err(|e| to_pyerr(py, e))?;
+        }
+    }
+    Ok(arrays)
+}
+
+fn robot_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonlyArray1<'py, f64>>> {
+    extract_columns(columns, COLUMNS.iter().map(|c| c.name))
+}
+
+/// A column as Python's passwmr.Column takes it: (name, default or None, unit, rule, doc).
+pub(crate) type ColumnRecord = (
+    &'static str,
+    Option<f64>,
+    &'static str,
+    &'static str,
+    &'static str,
+);
+
+pub(crate) fn record(c: &Column) -> ColumnRecord {
+    (c.name, c.default, c.unit, c.rule.text(), c.doc)
 }
 
 /// The settings of a single-robot batch, parsed while attached.
@@ -130,6 +157,7 @@ fn settings_of(
     supervisor: &str,
     controller: &str,
     world: Option<&Bound<'_, PyDict>>,
+    switching: &str,
     decouple: bool,
     log_switches: i64,
     record_every: Option<i64>,
@@ -153,6 +181,11 @@ fn settings_of(
                 value: format!("{controller:?}"),
                 reason: format!("expected {}", one_of(&Controller::names())),
             })?;
+        settings.switching = Switching::parse(switching).ok_or_else(|| Error::InvalidSetting {
+            name: "switching",
+            value: format!("{switching:?}"),
+            reason: "expected \"event\" or \"grid\"".into(),
+        })?;
         Ok((settings, threads))
     }))
 }
@@ -167,7 +200,7 @@ fn borrow<'a>(arrays: &'a [PyReadonlyArray1<'_, f64>]) -> PyResult<Vec<&'a [f64]
 
 /// Check the robots' columns and the settings as simulate would, raising InvalidInputError.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads, controller="switching", world=None))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, log_switches, record_every, threads, controller="switching", world=None, switching="event"))]
 #[allow(clippy::too_many_arguments)]
 fn validate(
     py: Python<'_>,
@@ -180,8 +213,9 @@ fn validate(
     threads: Option<i64>,
     controller: &str,
     world: Option<&Bound<'_, PyDict>>,
+    switching: &str,
 ) -> PyResult<()> {
-    let arrays = extract_columns(columns)?;
+    let arrays = robot_columns(columns)?;
     let slices = borrow(&arrays)?;
     let parsed = settings_of(
         dt,
@@ -189,6 +223,7 @@ fn validate(
         supervisor,
         controller,
         world,
+        switching,
         true,
         log_switches,
         record_every,
@@ -208,7 +243,7 @@ type Tables<'py> = (
 
 /// Run the batch; returns (summary, switches, trajectory or None) as dicts of numpy arrays.
 #[pyfunction]
-#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller="switching", world=None))]
+#[pyo3(signature = (columns, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller="switching", world=None, switching="event"))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -222,8 +257,9 @@ fn simulate<'py>(
     threads: Option<i64>,
     controller: &str,
     world: Option<&Bound<'py, PyDict>>,
+    switching: &str,
 ) -> PyResult<Tables<'py>> {
-    let arrays = extract_columns(columns)?;
+    let arrays = robot_columns(columns)?;
     let slices = borrow(&arrays)?;
     let (settings, threads) = settings_of(
         dt,
@@ -231,6 +267,7 @@ fn simulate<'py>(
         supervisor,
         controller,
         world,
+        switching,
         decouple,
         log_switches,
         record_every,
@@ -402,7 +439,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cm_bound, m)?)?;
     m.add_function(wrap_pyfunction!(_after_fork, m)?)?;
     team::register(m)?;
-    m.add("COLUMNS", COLUMNS.to_vec())?;
+    // the input columns, listed once (by the core): passwmr.COLUMNS and DEFAULTS are built from them
+    m.add("COLUMNS", COLUMNS.iter().map(record).collect::<Vec<_>>())?;
     // the names of the controllers and supervisors, listed once (by the core)
     m.add("CONTROLLERS", Controller::names())?;
     m.add("SUPERVISORS", supervisor::names())?;

@@ -2,19 +2,30 @@
 //! per-robot columns out. As for single robots, inputs are checked attached, the batch runs
 //! detached (interrupt.rs).
 
-use numpy::{IntoPyArray, PyReadonlyArray1};
+use numpy::IntoPyArray;
 use passwmr_core::Error;
 use passwmr_core::Settings;
-use passwmr_core::supervisor::Reference;
 use passwmr_core::team::{Graph, TEAM_COLUMNS, Team, TeamRun, run_teams, teams_from_columns};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::{refused, to_pyerr};
+use crate::errors::to_pyerr;
 use crate::interrupt::detach_interruptible;
-use crate::parse_settings;
+use crate::{extract_columns, one_of, parse_settings, record};
+
+/// A team column as Python's passwmr.team.TeamColumn takes it: a column's record and its level.
+type TeamRecord = (
+    &'static str,
+    Option<f64>,
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static str,
+);
 
 const STATE: [&str; 5] = ["x", "y", "theta", "v", "w"];
+/// The supervisors a team runs (the core's team run has no condition 4)).
+const TEAM_SUPERVISORS: [&str; 2] = ["theorem", "dwell"];
 
 /// Gather one field of every item into a numpy array (a move into numpy, no copy).
 macro_rules! column {
@@ -31,24 +42,6 @@ fn parse_graph(graph: &str) -> Result<Graph, Error> {
     })
 }
 
-/// Borrow the columns of TEAM_COLUMNS from the dict built by passwmr.team._columns.
-fn extract_columns<'py>(columns: &Bound<'py, PyDict>) -> PyResult<Vec<PyReadonlyArray1<'py, f64>>> {
-    TEAM_COLUMNS
-        .iter()
-        .map(|name| {
-            let item = columns.get_item(name)?.ok_or_else(|| {
-                refused(
-                    columns.py(),
-                    name,
-                    String::new(),
-                    "this input column is missing",
-                )
-            })?;
-            item.extract::<PyReadonlyArray1<'py, f64>>()
-        })
-        .collect()
-}
-
 #[allow(clippy::too_many_arguments)]
 fn prepare(
     py: Python<'_>,
@@ -62,11 +55,21 @@ fn prepare(
     record_every: Option<i64>,
     threads: Option<i64>,
 ) -> PyResult<(Vec<Team>, Settings, Option<usize>)> {
-    let arrays = extract_columns(columns)?;
+    let arrays = extract_columns(columns, TEAM_COLUMNS.iter().map(|c| c.column.name))?;
     let slices = arrays
         .iter()
         .map(|a| a.as_slice().map_err(PyErr::from))
         .collect::<PyResult<Vec<&[f64]>>>()?;
+    // "strict"'s condition 4) needs phi_v at the last switch, which the team run does not keep;
+    // "rotating" has no switch, and a team switches its shared sigma
+    if !TEAM_SUPERVISORS.contains(&supervisor) {
+        let refused = Error::InvalidSetting {
+            name: "supervisor",
+            value: format!("{supervisor:?}"),
+            reason: format!("expected {}", one_of(&TEAM_SUPERVISORS)),
+        };
+        return Err(to_pyerr(py, refused));
+    }
     let checked = parse_settings(
         dt,
         t_end,
@@ -77,14 +80,6 @@ fn prepare(
         threads,
     )
     .and_then(|(settings, threads)| {
-        if settings.reference == Reference::Rotating {
-            // a team switches its shared sigma: it has no rotating reference
-            return Err(Error::InvalidSetting {
-                name: "supervisor",
-                value: format!("{supervisor:?}"),
-                reason: "a team's supervisor switches: expected \"theorem\" or \"dwell\"".into(),
-            });
-        }
         let graph = parse_graph(graph)?;
         teams_from_columns(&slices, &settings, graph).map(|teams| (teams, settings, threads))
     });
@@ -342,6 +337,14 @@ fn team_trajectory_columns<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_team, m)?)?;
     m.add_function(wrap_pyfunction!(validate_team, m)?)?;
-    m.add("TEAM_COLUMNS", TEAM_COLUMNS.to_vec())?;
+    // (name, default, unit, rule, doc, level): passwmr.team's columns and defaults come from these
+    let records: Vec<TeamRecord> = TEAM_COLUMNS
+        .iter()
+        .map(|c| {
+            let (name, default, unit, rule, doc) = record(&c.column);
+            (name, default, unit, rule, doc, c.level.as_str())
+        })
+        .collect();
+    m.add("TEAM_COLUMNS", records)?;
     Ok(())
 }

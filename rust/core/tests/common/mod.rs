@@ -4,21 +4,13 @@
 
 use passwmr_core::{COLUMNS, Robot, Settings, SupervisorKind, robots_from_columns};
 
-/// The default value of every column (as in passwmr._robots.DEFAULTS), x0 = y0 = theta0 = 0.
+/// Every column by name with the core's default (columns.rs); the required ones, the start
+/// x0, y0, theta0, at 0.
 pub fn defaults() -> Vec<(&'static str, f64)> {
-    use std::f64::consts::FRAC_PI_2;
-    const NAN: f64 = f64::NAN;
-    const INFINITY: f64 = f64::INFINITY;
-    #[rustfmt::skip]
-    let values = [
-        0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, FRAC_PI_2, 0.1, 0.01,
-        0.0, NAN, 0.0, 0.0,
-        // the robustness options, off
-        NAN, NAN, NAN, INFINITY, 0.1, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 3.0, 2.0, 20.0,
-        // the rotating supervisor's rate: none
-        NAN,
-    ];
-    COLUMNS.iter().copied().zip(values).collect()
+    COLUMNS
+        .iter()
+        .map(|c| (c.name, c.default.unwrap_or(0.0)))
+        .collect()
 }
 
 pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
@@ -32,14 +24,22 @@ pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
         record_every: None,
         world: None,
         reference: passwmr_core::supervisor::Reference::Switched,
+        switching: passwmr_core::Switching::Event,
     }
 }
 
-/// Robots from per-robot overrides of the defaults.
+/// Robots from per-robot overrides of the defaults, by column name (a name the core does not
+/// know fails the test rather than being ignored).
 pub fn robots(
     overrides: &[&[(&str, f64)]],
     settings: &Settings,
 ) -> Result<Vec<Robot>, passwmr_core::Error> {
+    for (name, _) in overrides.iter().flat_map(|o| o.iter()) {
+        assert!(
+            COLUMNS.iter().any(|c| c.name == *name),
+            "no input column {name:?}"
+        );
+    }
     let columns: Vec<Vec<f64>> = defaults()
         .iter()
         .map(|(name, default)| {
@@ -74,6 +74,27 @@ impl Stream {
     pub fn uniform(&mut self, low: f64, high: f64) -> f64 {
         low + (high - low) * self.next()
     }
+}
+
+/// n random robots (start, b, theta2, d and tau_d drawn from the stream of `seed`), the rest the
+/// defaults.
+pub fn random_robots(n: usize, settings: &Settings, seed: u64) -> Vec<Robot> {
+    let mut stream = Stream(seed);
+    let rows: Vec<Vec<(&str, f64)>> = (0..n)
+        .map(|_| {
+            vec![
+                ("x0", stream.uniform(-2.0, 2.0)),
+                ("y0", stream.uniform(-2.0, 2.0)),
+                ("theta0", stream.uniform(-3.1, 3.1)),
+                ("b", stream.uniform(0.5, 3.0)),
+                ("theta2", stream.uniform(0.6, 1.5)),
+                ("d", stream.uniform(0.0, 0.3)),
+                ("tau_d", stream.uniform(0.0, 1.0)),
+            ]
+        })
+        .collect();
+    let refs: Vec<&[(&str, f64)]> = rows.iter().map(Vec::as_slice).collect();
+    robots(&refs, settings).unwrap()
 }
 
 /// The fig4 preset's robot (python/passwmr/presets.py): m = 1, b = 106, k_v = 2e4
