@@ -69,7 +69,7 @@ def simulate(
     """
     columns, summary, switches, trajectory = run_columns(
         robots, dt=dt, t_end=t_end, supervisor=supervisor, decouple=decouple, log_switches=log_switches,
-        record_every=record_every, threads=threads, controller=controller, world=world,
+        record_every=record_every, threads=threads, controller=controller, world=world, switching=switching,
     )  # fmt: skip
     result = build(columns, summary, switches, trajectory, handed_over=True)
     if hasattr(robots, "index") and hasattr(robots, "columns"):  # a DataFrame: keep its index
@@ -78,7 +78,18 @@ def simulate(
 
 
 def run_columns(
-    robots, *, dt, t_end, supervisor, decouple, log_switches, record_every, threads, controller, world
+    robots,
+    *,
+    dt,
+    t_end,
+    supervisor,
+    decouple,
+    log_switches,
+    record_every,
+    threads,
+    controller,
+    world,
+    switching,
 ) -> tuple[dict, dict, dict, dict | None]:
     """`simulate` without its result frames: the input columns (to_columns, compact) and the core's
     summary, switches and trajectory dictionaries of numpy arrays (the status a list of str). The
@@ -99,7 +110,9 @@ def run_columns(
     return columns, summary, switches, trajectory
 
 
-def validate_columns(robots, *, dt, t_end, supervisor, log_switches, threads, controller, world) -> None:
+def validate_columns(
+    robots, *, dt, t_end, supervisor, log_switches, threads, controller, world, switching="event"
+) -> None:
     """Refuse what `simulate` would refuse of these robots and settings, without running them (the
     core's own checks: the columns, the settings, the step guard, the bound (15))."""
     args = settings(dt, t_end, True, log_switches, None, threads)
@@ -107,7 +120,7 @@ def validate_columns(robots, *, dt, t_end, supervisor, log_switches, threads, co
         _core_validate(
             to_columns(robots, compact=True), args["dt"], args["t_end"], str(supervisor),
             args["log_switches"], None, args["threads"], controller=str(controller),
-            world=None if world is None else world.as_dict(),
+            world=None if world is None else world.as_dict(), switching=str(switching),
         )  # fmt: skip
 
 
