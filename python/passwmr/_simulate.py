@@ -89,7 +89,7 @@ def run_columns(
     threads,
     controller,
     world,
-    switching,
+    switching="event",
 ) -> tuple[dict, dict, dict, dict | None]:
     """`simulate` without its result frames: the input columns (to_columns, compact) and the core's
     summary, switches and trajectory dictionaries of numpy arrays (the status a list of str). The
