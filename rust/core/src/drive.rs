@@ -8,10 +8,11 @@ use nalgebra::Vector2;
 use crate::actuator::Wheels;
 use crate::baseline::PolarLaw;
 use crate::control::ControlLaw;
-use crate::integrator::HeadingField;
+use crate::integrator::{HeadingField, rk4_step_by, rk4_step_from};
 use crate::model::{Plant, State, THETA, V, W};
 use crate::potential::Potential;
 use crate::real::{Lanes, Real, turn};
+use crate::rotating::Turn;
 
 /// Which options some robot of the pack uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -78,6 +79,17 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
     /// `heading` is (sin, cos) of z's theta.
     #[inline(always)]
     pub fn control(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> Vector2<Lanes<L>> {
+        self.control_to(z, heading, self.theta_sigma)
+    }
+
+    /// [`Drive::control`] with the heading pulled to `theta_sigma`.
+    #[inline(always)]
+    fn control_to(
+        &self,
+        z: &State<Lanes<L>>,
+        heading: (Lanes<L>, Lanes<L>),
+        theta_sigma: Lanes<L>,
+    ) -> Vector2<Lanes<L>> {
         let (measured, seen) = if self.options.noisy {
             // the measured heading is z's turned through its error: a noiseless lane of a noisy
             // pack sees exactly what it would alone
@@ -86,7 +98,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
         } else {
             (*z, heading)
         };
-        let u = self.law.u(&measured, self.theta_sigma, seen);
+        let u = self.law.u(&measured, theta_sigma, seen);
         if self.options.saturating {
             self.wheels.saturate(u)
         } else {
@@ -97,7 +109,18 @@ impl<const L: usize, P: Potential<Lanes<L>>> Drive<'_, L, P> {
     /// The input the plant receives at state z, whose heading is `heading` = (sin, cos).
     #[inline(always)]
     pub fn input(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> Vector2<Lanes<L>> {
-        let u = self.control(z, heading);
+        self.input_to(z, heading, self.theta_sigma)
+    }
+
+    /// [`Drive::input`] with the heading pulled to `theta_sigma`.
+    #[inline(always)]
+    pub fn input_to(
+        &self,
+        z: &State<Lanes<L>>,
+        heading: (Lanes<L>, Lanes<L>),
+        theta_sigma: Lanes<L>,
+    ) -> Vector2<Lanes<L>> {
+        let u = self.control_to(z, heading, theta_sigma);
         if self.options.sampled {
             let pick = |j: usize| Lanes::select(self.sampled, self.held[j], u[j]);
             Vector2::new(pick(0), pick(1))
@@ -144,5 +167,100 @@ impl<const L: usize, P: Potential<Lanes<L>>> HeadingField<Lanes<L>> for Drive<'_
     #[inline(always)]
     fn rate(&self, z: &State<Lanes<L>>) -> Lanes<L> {
         self.law.rate(z)
+    }
+}
+
+/// A pack's drive over one step in which theta_sigma turns (the rotating supervisor,
+/// rotating.rs): every RK4 stage pulls the heading to theta_ref at the stage's own time. A
+/// wrapper of its own, so that the held reference of the switching supervisors runs the very
+/// code it ran before.
+pub struct Turning<'a, 'b, const L: usize, P> {
+    pub drive: &'a Drive<'b, L, P>,
+    pub turn: Turn<L>,
+    /// The spring k_w of (6), on which the turning reference does work.
+    pub k_w: Lanes<L>,
+}
+
+impl<const L: usize, P: Potential<Lanes<L>>> Turning<'_, '_, L, P> {
+    /// The first RK4 stage (at the step's start), as [`Drive::first_stage`].
+    #[inline(always)]
+    pub fn first_stage(&self, s: &State<Lanes<L>>) -> FirstStage<L> {
+        let heading = s[THETA].sin_cos();
+        let u = self
+            .drive
+            .input_to(s, heading, self.turn.at(Lanes::splat(0.0)));
+        (self.drive.plant.derivative_with(s, u, heading), u, heading)
+    }
+
+    /// One step of length dt: the state at its end, the dissipation less the reference's work
+    /// over it, and the effort's increment. A lane whose reference halts strictly inside the
+    /// step takes it in two RK4 pieces split at the halt, which is known in closed form, so that
+    /// no stage straddles theta_ref's kink (docs/semantics.md, "The rotating supervisor").
+    #[inline(always)]
+    pub fn step(&self, s: &State<Lanes<L>>, dt: f64) -> (State<Lanes<L>>, Lanes<L>, Lanes<L>) {
+        let (h, halting) = self.turn.halt_within(dt);
+        let mut any = false;
+        for &a in &halting {
+            any |= a; // a plain loop: no closure on the rotating lanes' step
+        }
+        if !any {
+            let (k1, u1, heading) = self.first_stage(s);
+            let (next, lost) = rk4_step_from(self, s, heading, k1, dt);
+            return (next, lost, (u1[0] * u1[0] + u1[1] * u1[1]) * dt);
+        }
+        let up = Turning {
+            turn: self.turn.until_halt(halting),
+            ..*self
+        };
+        let (k1, u1, heading) = up.first_stage(s);
+        let h1 = Lanes(h);
+        let (mid, lost1) = rk4_step_by(&up, s, heading, k1, h1);
+        let on = Turning {
+            turn: self.turn.from_halt(h, dt),
+            ..*self
+        };
+        let (k2, u2, heading2) = on.first_stage(&mid);
+        let h2 = Lanes::splat(dt) - h1;
+        let (end, lost2) = rk4_step_by(&on, &mid, heading2, k2, h2);
+        // the unsplit lanes keep their one step of dt (h1 = dt there: the same operations)
+        let cut: [bool; L] = std::array::from_fn(|i| h[i] < dt);
+        let next = State::from_fn(|j, _| Lanes::select(cut, end[j], mid[j]));
+        let lost = Lanes::select(cut, lost1 + lost2, lost1);
+        let effort1 = (u1[0] * u1[0] + u1[1] * u1[1]) * h1;
+        let effort2 = (u2[0] * u2[0] + u2[1] * u2[1]) * h2;
+        (next, lost, Lanes::select(cut, effort1 + effort2, effort1))
+    }
+}
+
+impl<const L: usize, P: Potential<Lanes<L>>> HeadingField<Lanes<L>> for Turning<'_, '_, L, P> {
+    /// The field at the step's start.
+    #[inline(always)]
+    fn eval_with(&self, z: &State<Lanes<L>>, heading: (Lanes<L>, Lanes<L>)) -> State<Lanes<L>> {
+        self.eval_at(z, heading, Lanes::splat(0.0))
+    }
+
+    #[inline(always)]
+    fn eval_at(
+        &self,
+        z: &State<Lanes<L>>,
+        heading: (Lanes<L>, Lanes<L>),
+        tau: Lanes<L>,
+    ) -> State<Lanes<L>> {
+        let u = self.drive.input_to(z, heading, self.turn.at(tau));
+        self.drive.plant.derivative_with(z, u, heading)
+    }
+
+    #[inline(always)]
+    fn rate(&self, z: &State<Lanes<L>>) -> Lanes<L> {
+        self.rate_at(z, Lanes::splat(0.0))
+    }
+
+    /// The dissipation less the work of the turning reference on the spring:
+    /// d/dt k_w/2 (theta - theta_ref)^2 = -k_w (theta - theta_ref) theta_ref' at fixed theta, so
+    /// E + the integral of this rate stays constant (docs/semantics.md, "Energy balance").
+    #[inline(always)]
+    fn rate_at(&self, z: &State<Lanes<L>>, tau: Lanes<L>) -> Lanes<L> {
+        let error = z[THETA] - self.turn.at(tau);
+        self.drive.rate(z) + self.k_w * error * self.turn.slope(tau)
     }
 }

@@ -4,7 +4,7 @@
 use crate::actuator::Wheels;
 use crate::baseline::PolarGains;
 use crate::bounds::{cm_bound, kappa_max};
-use crate::columns::{COLUMNS, column};
+use crate::columns::{COLUMNS, Rule, column};
 use crate::control::{ControlLaw, Gains};
 pub use crate::controller::Controller;
 use crate::error::Error;
@@ -15,7 +15,7 @@ use crate::potential::Quadratic;
 use crate::sensor::Sensor;
 use crate::sphere_world::{SphereWorld, World};
 use crate::stability::{SwitchingLoop, polar_modes, switching_modes, unstable};
-use crate::supervisor::{Supervisor, SupervisorKind};
+use crate::supervisor::{Reference, Supervisor, SupervisorKind};
 
 /// Run-wide settings of a batch.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +31,8 @@ pub struct Settings {
     pub record_every: Option<usize>,
     /// Obstacles: the sphere-world potential instead of the quadratic one.
     pub world: Option<World>,
+    /// theta_sigma switched by `supervisor`, or turning at omega_r (the "rotating" supervisor).
+    pub reference: Reference,
     /// Switches and t_enter at their located instants, or on the grid.
     pub switching: Switching,
 }
@@ -92,6 +94,8 @@ pub struct Robot {
     /// The control period in steps; 0 for continuous control.
     pub n_c: u64,
     pub polar: PolarGains,
+    /// The turning rate of theta_ref [rad/s] (the rotating supervisor); NaN where unused.
+    pub omega_r: f64,
 }
 
 impl Robot {
@@ -167,9 +171,13 @@ macro_rules! get {
 pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Vec<Robot>, Error> {
     settings.validate()?;
     let n = batch_len(columns)?;
+    let rotating =
+        settings.reference == Reference::Rotating && settings.controller == Controller::Switching;
     for (entry, values) in COLUMNS.iter().zip(columns) {
         // the column's rule, looked up once, not at every value
         let (field, rule) = (entry.name, entry.rule);
+        // a turning rate is needed only under the rotating supervisor, which the rule cannot see
+        let needs_rate = rotating && rule == Rule::Rate;
         for (robot, &value) in values.iter().enumerate() {
             if let Some(reason) = rule.broken(value, settings.dt) {
                 return Err(Error::InvalidValue {
@@ -177,6 +185,15 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
                     robot,
                     value,
                     reason: reason.into_owned(),
+                });
+            }
+            if needs_rate && !(value.is_finite() && value != 0.0) {
+                return Err(Error::InvalidValue {
+                    field,
+                    robot,
+                    value,
+                    reason: "the rotating supervisor needs a turning rate, finite and != 0 [rad/s]"
+                        .to_string(),
                 });
             }
         }
@@ -243,6 +260,7 @@ pub fn robots_from_columns(columns: &[&[f64]], settings: &Settings) -> Result<Ve
                     k_beta: get!(at, "k_beta"),
                     k_inner: get!(at, "k_inner"),
                 },
+                omega_r: get!(at, "omega_r"),
             };
             if let Some(world) = &settings.world {
                 in_free_space(world, &robot, i)?;
