@@ -203,7 +203,8 @@ def simulate(robots, *, dt=1e-3, t_end=30.0, decouple=True, log_switches=64, rec
         "t_inaccurate": np.where(inaccurate_k >= 0, inaccurate_k * dt, np.nan),
         "theta_ref": _theta_ref(anchor, rate, k_a, stop, k_end, dt),
         "n_stop": n_stop, "t_stop": np.where(halted, t_stop, np.nan),
-        "status": np.where(diverged, "diverged", np.where(inaccurate_k >= 0, "inaccurate", "ok")).astype(object),
+        "status": np.where(diverged, "diverged", np.where(inaccurate_k >= 0, "inaccurate", "ok")).astype(
+            object),
     }  # fmt: skip
     outputs.update(margins.columns(phi, outputs["ratio_min"]))
     switches = _concat([], _SWITCH_DTYPES)

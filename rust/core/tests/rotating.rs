@@ -85,6 +85,35 @@ fn rk4_stays_fourth_order_with_the_turning_reference_taken_at_every_stage() {
 }
 
 #[test]
+fn rk4_stays_fourth_order_across_the_halt_split_at_its_instant() {
+    // fig5's robot at omega_r = 6 rad/s halts at t = 2 pi / 6 * 6 = 2 pi s, inside a step of
+    // every dt below (unsplit, that step made the error fall as dt^2: ratios 3.7-4.4)
+    let mut rows = vec![("omega_r", 6.0)];
+    rows.extend(FIG5);
+    let t_end = 6.304; // just after the halt, a multiple of every dt
+    let end = |dt: f64| {
+        let settings = rotating(dt, t_end);
+        let out = run(&common::robot(&rows, &settings), &settings).outcome;
+        assert_eq!(out.n_stop, 1);
+        assert!((out.t_stop - TAU).abs() < 1e-9, "t_stop {}", out.t_stop);
+        (out.state, out.energy_drift)
+    };
+    let exact = end(1e-5).0;
+    let runs: Vec<_> = [4e-3, 2e-3, 1e-3, 5e-4].iter().map(|&dt| end(dt)).collect();
+    let errors: Vec<f64> = runs.iter().map(|r| (r.0 - exact).norm()).collect();
+    for pair in errors.windows(2) {
+        let ratio = pair[0] / pair[1];
+        assert!(
+            (10.0..24.0).contains(&ratio),
+            "error ratio {ratio} (errors {errors:?})"
+        );
+    }
+    let drifts: Vec<f64> = runs.iter().map(|r| r.1).collect();
+    // the balance too (unsplit: 7.3e-6 at 1e-3, 6.2e-6 at 5e-4)
+    assert!(drifts[2] / drifts[3] > 10.0, "drifts {drifts:?}");
+}
+
+#[test]
 fn a_reference_that_stands_still_is_the_switching_run_bit_for_bit() {
     // starts in L heading theta_1 with sigma = 1: the halt is armed on theta_1 itself at t = 0,
     // and the dwell supervisor never switches there (condition 3) fails)
