@@ -31,7 +31,8 @@ def _counterexamples() -> dict[str, np.ndarray]:
     """The robots that broke "phi_v decreasing" under Theorem 1's rule on the grid in the study's
     100,000-robot samples (most break it with located switches too)."""
     fails = pd.concat([pd.read_parquet(p) for p in sorted(STUDY.glob("rate-box-*-grid-fails.parquet"))])
-    return {k: fails[k].to_numpy(float) for k in passwmr.COLUMNS}
+    # columns added since the study (omega_r) take their defaults
+    return {k: fails[k].to_numpy(float) for k in passwmr.COLUMNS if k in fails}
 
 
 @pytest.mark.parametrize("switching", ["event", "grid"])

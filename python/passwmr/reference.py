@@ -338,7 +338,14 @@ def first_true(g, h):
 def simulate(robots, *, dt=1e-3, t_end=30.0, supervisor="theorem", decouple=True,
              log_switches=64, record_every=None, threads=None, controller="switching",
              world=None, switching="grid"):  # fmt: skip
-    """Reference twin of `passwmr.simulate` (threads is accepted and ignored)."""
+    """Reference twin of `passwmr.simulate` (threads is accepted and ignored); the rotating
+    supervisor's twin is `passwmr.rotating.simulate`."""
+    if supervisor == "rotating" and controller == "switching":
+        from . import rotating
+
+        return rotating.simulate(robots, dt=dt, t_end=t_end, decouple=decouple, log_switches=log_switches,
+                                 record_every=record_every, controller=controller, world=world,
+                                 switching=switching)  # fmt: skip
     columns = to_columns(robots)
     from . import _core
 
@@ -362,7 +369,7 @@ _I, _F, _B = np.int64, np.float64, np.bool_
 _SWITCH_DTYPES = {"robot": _I, "i": _I, "k": _I, "t": _F, "sigma": _I, "x": _F, "y": _F,
                   "phi": _F, "kappa_v": _F, "dist": _F, "ratio": _F, "premise": _B}  # fmt: skip
 _TRAJ_DTYPES = {"robot": _I, "k": _I, "t": _F, "x": _F, "y": _F, "theta": _F, "v": _F, "w": _F,
-                "sigma": _I, "phi": _F, "kappa_v": _F}  # fmt: skip
+                "sigma": _I, "phi": _F, "kappa_v": _F, "theta_ref": _F}  # fmt: skip
 
 
 def _kappa_max(p, c_m, m):
@@ -800,7 +807,8 @@ class _Batch:
                                  "t": np.full(x.shape, k * self.dt), "x": x, "y": y, "theta": theta,
                                  "v": v, "w": w, "sigma": self.sigma[mask],
                                  "phi": phi_v(state[0], state[1], p)[mask],
-                                 "kappa_v": (p["m"] * state[3] ** 2 / 2)[mask]})  # fmt: skip
+                                 "kappa_v": (p["m"] * state[3] ** 2 / 2)[mask],
+                                 "theta_ref": self.theta_sigma()[mask]})  # fmt: skip
 
     def outputs(self):
         p = self.p
@@ -817,6 +825,9 @@ class _Batch:
             "effort": self.effort,
             "energy_drift": np.where(self.checked, self.drift_max, np.nan),
             "t_inaccurate": np.where(self.inaccurate_k >= 0, self.inaccurate_k * self.dt, np.nan),
+            # the spring reference; only the rotating supervisor (passwmr.rotating) halts one
+            "theta_ref": self.theta_sigma(),
+            "n_stop": np.zeros(self.n, np.int64), "t_stop": np.full(self.n, np.nan),
             "status": np.where(self.collided, "collided", np.where(self.diverged, "diverged",
                                np.where(self.inaccurate_k >= 0, "inaccurate", "ok"))).astype(object),
         }  # fmt: skip

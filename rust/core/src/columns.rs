@@ -34,6 +34,9 @@ pub enum Rule {
     Id,
     /// A robot's place in its team's chain: an integer >= 0.
     Index,
+    /// A turning rate: finite, or NaN for none. The rotating supervisor also needs it != 0 and
+    /// not NaN, which only the settings tell (params.rs checks it).
+    Rate,
 }
 
 /// 2^53: integers up to it are exact in f64.
@@ -48,7 +51,8 @@ impl Rule {
     #[inline]
     pub fn broken(self, value: f64, dt: f64) -> Option<Cow<'static, str>> {
         use Rule::*;
-        let nan_ok = matches!(self, PositiveOrNan | NonNegativeOrNan | Cm(_)) && value.is_nan();
+        let nan_ok =
+            matches!(self, PositiveOrNan | NonNegativeOrNan | Cm(_) | Rate) && value.is_nan();
         let inf_ok = self == PositiveOrInf && value == f64::INFINITY;
         if !(value.is_finite() || nan_ok || inf_ok) {
             return Some("must be finite".into());
@@ -89,6 +93,7 @@ impl Rule {
             Period => "0 or >= dt",
             Id => "an integer",
             Index => "an integer >= 0",
+            Rate => "finite or NaN; finite and != 0 under \"rotating\"",
         }
     }
 }
@@ -174,6 +179,7 @@ pub const COLUMNS: &[Column] = &[
     col("k_alpha", 3.0, Positive, "1/s", "baseline gain"),
     col("k_beta", 2.0, Positive, "", "baseline gain"),
     col("k_inner", 20.0, Positive, "1/s", "baseline inner velocity-loop gain"),
+    col("omega_r", f64::NAN, Rate, "rad/s", "turning rate of theta_ref under supervisor \"rotating\", either sign (NaN: none; the switching supervisors do not read it)"),
 ];
 
 /// Where a column of a team's long table varies.

@@ -39,10 +39,24 @@ pub fn rk4_step<T: Real, const N: usize>(
 pub trait HeadingField<T> {
     fn eval_with(&self, s: &State<T>, heading: (T, T)) -> State<T>;
     fn rate(&self, s: &State<T>) -> T;
+    /// The field a time tau after the step's start, for a field that depends on time (the
+    /// rotating reference); the same as [`HeadingField::eval_with`] for one that does not.
+    #[inline(always)]
+    fn eval_at(&self, s: &State<T>, heading: (T, T), tau: T) -> State<T> {
+        let _ = tau;
+        self.eval_with(s, heading)
+    }
+    /// The rate a time tau after the step's start (the rotating reference's work on the
+    /// spring); the same as [`HeadingField::rate`] for a field that does not depend on time.
+    #[inline(always)]
+    fn rate_at(&self, s: &State<T>, tau: T) -> T {
+        let _ = tau;
+        self.rate(s)
+    }
 }
 
-/// One RK4 stage: the field at z = s + h k, its heading `heading` (of s) turned through h k_theta,
-/// and the rate at z.
+/// One RK4 stage: the field at z = s + h k and at the time h after the step's start, its heading
+/// `heading` (of s) turned through h k_theta, and the rate at z.
 #[inline(always)]
 fn stage<T: Real>(
     f: &impl HeadingField<T>,
@@ -53,8 +67,8 @@ fn stage<T: Real>(
 ) -> (State<T>, T) {
     let z = s + k * h;
     (
-        f.eval_with(&z, turn(heading, k[THETA] * h, z[THETA])),
-        f.rate(&z),
+        f.eval_at(&z, turn(heading, k[THETA] * h, z[THETA]), h),
+        f.rate_at(&z, h),
     )
 }
 
@@ -90,7 +104,8 @@ pub fn rk4_step_by<T: Real>(
     let (k4, r4) = stage(f, s, heading, &k3, h);
     let sixth = h / T::splat(6.0);
     let step = s + (k1 + (k2 + k3) * T::splat(2.0) + k4) * sixth;
-    (step, (f.rate(s) + (r2 + r3) * T::splat(2.0) + r4) * sixth)
+    let r1 = f.rate_at(s, T::splat(0.0));
+    (step, (r1 + (r2 + r3) * T::splat(2.0) + r4) * sixth)
 }
 
 /// One RK4 step for a state whose size is known only at run time (a team of n robots).

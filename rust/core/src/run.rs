@@ -13,17 +13,18 @@ use crate::balance::Balance;
 use crate::baseline::{PolarGains, PolarLaw};
 use crate::claims::{Claims, Margins, Switch};
 use crate::control::{ControlLaw, Gains};
-use crate::drive::{Drive, Law, Options};
+use crate::drive::{Drive, Law, Options, Turning};
 use crate::events::{Hermite, Switching, TOLERANCE, crossing, onset};
 use crate::integrator::{HeadingField, rk4_step_by, rk4_step_from};
 use crate::model::{Plant, State, THETA, V, X, Y};
 use crate::params::{Controller, Robot, Settings};
 use crate::potential::{Potential, Quadratic};
 use crate::real::{Lanes, Real, sin_cos};
+use crate::rotating::Rotation;
 use crate::sensor::PackSensor;
 use crate::sphere_world::SphereWorld;
 use crate::subnormal::flush_subnormals;
-use crate::supervisor::{Decision, PackSupervisor, STRICT_BELOW, SupervisorKind};
+use crate::supervisor::{Decision, PackSupervisor, Reference, STRICT_BELOW, SupervisorKind};
 
 pub use crate::balance::ENERGY_TOLERANCE;
 pub use crate::status::Status;
@@ -57,6 +58,12 @@ pub struct Outcome {
     pub status: Status,
     /// How far the run was from breaking each claim (docs/semantics.md, "Margins").
     pub margins: Margins,
+    /// The spring reference at the end: theta_sigma, or the rotating supervisor's theta_ref.
+    pub theta_ref: f64,
+    /// How often theta_ref halted (the rotating supervisor; 0 otherwise).
+    pub n_stop: u64,
+    /// When theta_ref last halted, if it stands halted at the end; NaN otherwise.
+    pub t_stop: f64,
 }
 
 /// One switch, as logged.
@@ -89,6 +96,8 @@ pub struct Sample {
     pub sigma: u8,
     pub phi: f64,
     pub kappa_v: f64,
+    /// The spring reference: theta_sigma, or theta_ref of the rotating supervisor.
+    pub theta_ref: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -183,32 +192,28 @@ pub fn run_pack<const L: usize>(
     let _flush = flush_subnormals();
     // The grid's loop is compiled without the event location's code: carrying it (a step's
     // start, the locate path) cost grid runs 16 % per robot-step (measured against 0.2.0).
-    let located = settings.switching == Switching::Event;
+    // The rotating supervisor's reference, which turns within a step, shares the exact instance.
+    let exact = settings.switching == Switching::Event || settings.reference == Reference::Rotating;
     match &settings.world {
-        None => run_rule::<L, _>(
-            Quadratic { k_v, x_d, y_d },
-            located,
-            robots,
-            settings,
-            cancel,
-        ),
+        None => run_rule::<L, _>(Quadratic { k_v, x_d, y_d }, exact, robots, settings, cancel),
         Some(world) => {
             let potential = SphereWorld::new(world, k_v, x_d, y_d);
-            run_rule::<L, _>(potential, located, robots, settings, cancel)
+            run_rule::<L, _>(potential, exact, robots, settings, cancel)
         }
     }
 }
 
-/// run_pack_in's instance for the switching rule.
+/// run_pack_in's instance: the grid's (`exact` false) or the one that also handles time within a
+/// step exactly (located switches, the rotating reference).
 #[inline(always)]
 fn run_rule<const L: usize, P: Potential<Lanes<L>>>(
     potential: P,
-    located: bool,
+    exact: bool,
     robots: &[Robot],
     settings: &Settings,
     cancel: &AtomicBool,
 ) -> Option<Vec<RobotRun>> {
-    if located {
+    if exact {
         run_pack_in::<L, P, true>(potential, robots, settings, cancel)
     } else {
         run_pack_in::<L, P, false>(potential, robots, settings, cancel)
@@ -361,6 +366,9 @@ struct Look {
     switch: bool,
     /// The energy balance's relative drift since the segment began.
     drift: f64,
+    /// The rotating supervisor's L test on what it sees, and whether it must act on it.
+    seen_inside: bool,
+    turning: bool,
 }
 
 impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
@@ -422,6 +430,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
         let (phi, kappa, dist) = (m.seen.0.0[i], m.seen.1.0[i], m.seen.2.0[i]);
         let dwelt = k >= step.signal.k_due[i];
         let decision = sv.decide_dwelt(dwelt, sigma, phi, kappa, dist, step.signal.phi_last[i]);
+        let seen_inside = phi <= sv.level;
         Look {
             finite: s
                 .iter()
@@ -430,6 +439,8 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
             decision,
             switch: decision.switch & step.instant[i] & self.supervised,
             drift: step.drift[i],
+            seen_inside,
+            turning: step.turning[i],
         }
     }
 
@@ -445,7 +456,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
 
     /// A trajectory's point of lane i.
     #[inline(always)]
-    fn sample(&self, i: usize, k: u64, s: State, sigma: u8) -> Sample {
+    fn sample(&self, i: usize, k: u64, s: State, sigma: u8, theta_ref: f64) -> Sample {
         Sample {
             k,
             t: k as f64 * self.dt,
@@ -453,6 +464,7 @@ impl<const L: usize, P: Potential<Lanes<L>>> Pack<'_, L, P> {
             sigma,
             phi: lane_at(|x, y| self.potential.phi_v(x, y), i, s[X], s[Y]),
             kappa_v: self.robots[i].plant.kappa_v(s[V]),
+            theta_ref,
         }
     }
 }
@@ -470,6 +482,12 @@ struct Step<const L: usize> {
     /// This step's measurement instants, and each lane's drift of the balance.
     instant: [bool; L],
     drift: [f64; L],
+    /// The rotating supervisor's theta_ref (rotating.rs), where it runs; and the step each
+    /// lane's run ended at.
+    rotation: Option<Rotation<L>>,
+    k_end: [u64; L],
+    /// This step's lanes that the rotating supervisor must attend to.
+    turning: [bool; L],
 }
 
 impl<const L: usize> Step<L> {
@@ -497,6 +515,7 @@ impl<const L: usize> Step<L> {
             // the effort so far includes this last step
             self.stopped[i] = Some((status, state, effort));
             self.done[i] = true;
+            self.k_end[i] = at.k;
             return;
         }
         match piece {
@@ -508,6 +527,9 @@ impl<const L: usize> Step<L> {
                 self.claims[i].on_cross(t0 + enter_crossing(&p, |z| phi(z) - level), true);
             }
             _ => self.claims[i].on_step(t, look.now_inside),
+        }
+        if let (true, Some(rotation)) = (look.turning, &mut self.rotation) {
+            rotation.on_step(i, at.k, look.seen_inside);
         }
         if self.balance.breaking(i, look.drift) {
             self.balance.breaks(i, t);
@@ -760,6 +782,9 @@ impl<const L: usize> Step<L> {
                 },
                 switch: false,
                 drift: drift[i],
+                // a located lane is never a rotating one (run_pack_in)
+                seen_inside: m.seen.0.0[i] <= pack.supervisor.level[i],
+                turning: false,
             };
         }
         pieces
@@ -774,8 +799,18 @@ impl<const L: usize> Step<L> {
         s: &State<Lanes<L>>,
     ) {
         for i in (0..pack.n).filter(|&i| !self.done[i]) {
-            let point = pack.sample(i, k, lane_state(s, i), self.signal.sigma[i]);
+            let theta_ref = self.theta_ref(i, k);
+            let point = pack.sample(i, k, lane_state(s, i), self.signal.sigma[i], theta_ref);
             self.trajectories[i].push(point);
+        }
+    }
+
+    /// Lane i's spring reference at t_k.
+    #[inline(always)]
+    fn theta_ref(&self, i: usize, k: u64) -> f64 {
+        match &self.rotation {
+            Some(rotation) => rotation.theta_ref(i, k),
+            None => self.signal.theta_sigma.0[i],
         }
     }
 
@@ -787,6 +822,12 @@ impl<const L: usize> Step<L> {
         s: &State<Lanes<L>>,
         effort: Lanes<L>,
     ) -> Vec<RobotRun> {
+        let stops: Vec<(f64, u64, f64)> = (0..pack.n)
+            .map(|i| match &self.rotation {
+                Some(rotation) => rotation.summary(i, self.k_end[i]),
+                None => (self.signal.theta_sigma.0[i], 0, f64::NAN),
+            })
+            .collect();
         let Step {
             signal,
             balance,
@@ -843,6 +884,9 @@ impl<const L: usize> Step<L> {
                     t_inaccurate,
                     status,
                     margins,
+                    theta_ref: stops[i].0,
+                    n_stop: stops[i].1,
+                    t_stop: stops[i].2,
                 };
                 RobotRun {
                     outcome,
@@ -855,7 +899,7 @@ impl<const L: usize> Step<L> {
 }
 
 #[inline(always)]
-fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
+fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EXACT: bool>(
     potential: P,
     robots: &[Robot],
     settings: &Settings,
@@ -891,7 +935,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
         }
     };
     let wheels = Wheels::gather(|i| robot(i).wheels);
-    let supervised = settings.controller.supervised();
+    // the rotating supervisor turns theta_ref instead of switching sigma
+    let rotating = settings.reference == Reference::Rotating && settings.controller.supervised();
+    let supervised = settings.controller.supervised() && !rotating;
     let n_c: [u64; L] = std::array::from_fn(|i| robot(i).n_c);
     let options = Options {
         noisy: robots.iter().any(|r| r.sensor.is_noisy()),
@@ -899,9 +945,10 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
         saturating: robots.iter().any(|r| r.wheels.tau_max.is_finite()),
     };
     // noisy and sampled lanes' supervisor runs on samples: they keep the grid
+    // and the rotating supervisor has no switch to locate: its halts are exact (rotating.rs)
     let located: [bool; L] = std::array::from_fn(|i| {
         let r = robot(i);
-        EVENTS && n_c[i] == 0 && !r.sensor.is_noisy()
+        EXACT && n_c[i] == 0 && !r.sensor.is_noisy() && !rotating
     });
     let pack = Pack {
         robots,
@@ -926,7 +973,12 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
     let signal = Signal::<L>::new(robots, pack.supervisor.n_d, located, dt);
     let checked: [bool; L] = std::array::from_fn(|i| {
         let r = robot(i);
-        supervised && r.n_c == 0 && !r.sensor.is_noisy() && !r.wheels.tau_max.is_finite()
+        // the law (6) on the true state: the rotating supervisor's lanes too (their reference's
+        // work is in the balance's rate: drive.rs, Turning)
+        settings.controller.supervised()
+            && r.n_c == 0
+            && !r.sensor.is_noisy()
+            && !r.wheels.tau_max.is_finite()
     });
     let phi0 = potential.phi_v(s[X], s[Y]);
     let mut balance = Balance::new(plant.inertia, gains.k_w, checked);
@@ -943,6 +995,9 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
         trajectories: vec![Vec::new(); L],
         instant: [true; L],
         drift: [0.0; L],
+        rotation: None,
+        k_end: [settings.n_steps(); L],
+        turning: [false; L],
     };
     let mut drive = Drive {
         plant,
@@ -956,6 +1011,18 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
     };
     if options.noisy {
         pack.measure(&mut drive.error, &[true; L], 0);
+    }
+    if rotating {
+        // theta_ref starts at theta_sigma(0), armed where the supervisor sees the start in L
+        let seen = pack.measures(&s, &drive.error, step.signal.normal).seen.0;
+        let rotation = Rotation::new(
+            std::array::from_fn(|i| robot(i).omega_r),
+            std::array::from_fn(|i| robot(i).theta[0]),
+            step.signal.theta_sigma.0,
+            std::array::from_fn(|i| seen.0[i] <= pack.supervisor.level[i]),
+            dt,
+        );
+        step.rotation = Some(rotation);
     }
     if options.sampled {
         drive.held = drive.control(&s, s[THETA].sin_cos());
@@ -975,21 +1042,46 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
             return None;
         }
         drive.theta_sigma = step.signal.theta_sigma;
-        let (k1, u1, heading) = drive.first_stage(&s);
-        // where a step is split at an event, it is redone from here
-        // (an `if`, not bool::then: a closure here would lose the kernel's target features)
-        let start = if EVENTS && pack.events {
-            Some(Start {
-                s,
-                effort,
-                dissipated: step.balance.dissipated,
-                drift_max: step.balance.drift_max(),
-            })
-        } else {
-            None
+        // (the grid's theorem/dwell instance is compiled without the rotation: EXACT)
+        let rotation = if EXACT { step.rotation.as_ref() } else { None };
+        // the spring's reference at t_k, for the balance: theta_sigma, or theta_ref(t_k)
+        let (spent, start, (next, lost), spring) = match rotation {
+            None => {
+                let (k1, u1, heading) = drive.first_stage(&s);
+                // where a step is split at an event, it is redone from here
+                // (an `if`, not bool::then: a closure here would lose the kernel's target features)
+                let start = if EXACT && pack.events {
+                    Some(Start {
+                        s,
+                        effort,
+                        dissipated: step.balance.dissipated,
+                        drift_max: step.balance.drift_max(),
+                    })
+                } else {
+                    None
+                };
+                let spring = step.signal.theta_sigma;
+                let spent = (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
+                (
+                    spent,
+                    start,
+                    rk4_step_from(&drive, &s, heading, k1, dt),
+                    spring,
+                )
+            }
+            Some(rotation) => {
+                // theta_ref at every stage's time (rotating.rs); rotating lanes are not located
+                let turning = Turning {
+                    drive: &drive,
+                    turn: rotation.turn(k),
+                    k_w: gains.k_w,
+                };
+                let spring = turning.turn.at(Lanes::splat(dt));
+                let (next, lost, spent) = turning.step(&s, dt);
+                (spent, None, (next, lost), spring)
+            }
         };
-        effort += (u1[0] * u1[0] + u1[1] * u1[1]) * dt;
-        let (next, lost) = rk4_step_from(&drive, &s, heading, k1, dt);
+        effort += spent;
         s = next;
         step.balance.dissipated += lost;
         step.instant = pack.instants(k);
@@ -997,10 +1089,15 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
             pack.measure(&mut drive.error, &step.instant, k);
         }
         let m = pack.measures(&s, &drive.error, step.signal.normal);
-        let energy = step
-            .balance
-            .energy(&s, m.kappa_v, m.phi, step.signal.theta_sigma);
+        let energy = step.balance.energy(&s, m.kappa_v, m.phi, spring);
         step.drift = step.balance.drift(energy);
+        if let (true, Some(rotation)) = (EXACT, &step.rotation) {
+            // outside the lane loop below, which stays branch-free; a plain loop, no closure
+            for i in 0..L {
+                let inside = m.seen.0.0[i] <= pack.supervisor.level[i];
+                step.turning[i] = rotation.due(i, k, inside) & step.instant[i];
+            }
+        }
 
         // The common case is branch-free over the lanes; a lane that switches, stops, crosses
         // the boundary of L_{delta_o^2} or breaks the balance takes the slow path.
@@ -1010,7 +1107,8 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
             let running = !step.done[i];
             let breaks = step.balance.track(i, running & look.finite, look.drift);
             let crossed = look.now_inside != step.claims[i].inside();
-            attention |= running & (look.switch | !look.finite | crossed | breaks);
+            attention |=
+                running & (look.switch | !look.finite | crossed | breaks | (EXACT & look.turning));
         }
         if attention {
             let mut looks: [Look; L] = std::array::from_fn(|i| pack.look(i, k, &s, &m, &step));
@@ -1038,6 +1136,10 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EVENTS: bool>(
         // Sampled lanes take a new input at their instants, after the supervisor.
         if options.sampled {
             drive.theta_sigma = step.signal.theta_sigma;
+            if let (true, Some(rotation)) = (EXACT, &step.rotation) {
+                // the input held from t_k pulls to theta_ref(t_k)
+                drive.theta_sigma = Lanes::from_fn(|i| rotation.theta_ref(i, k));
+            }
             drive.resample(&s, &step.instant, pack.n);
         }
         if recording(k) {

@@ -60,7 +60,8 @@ fn prepare(
         .iter()
         .map(|a| a.as_slice().map_err(PyErr::from))
         .collect::<PyResult<Vec<&[f64]>>>()?;
-    // "strict"'s condition 4) needs phi_v at the last switch, which the team run does not keep
+    // "strict"'s condition 4) needs phi_v at the last switch, which the team run does not keep;
+    // "rotating" has no switch, and a team switches its shared sigma
     if !TEAM_SUPERVISORS.contains(&supervisor) {
         let refused = Error::InvalidSetting {
             name: "supervisor",
