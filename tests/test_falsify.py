@@ -191,6 +191,7 @@ def _drive(search, objective, budget):
             if used >= budget:
                 return None, np.array(seen)
         tell(values)
+    return None, np.array(seen)  # the search ended before the budget
 
 
 def _linear_limit_state(u, beta=3.719):
@@ -221,3 +222,33 @@ def test_subset_simulation_starts_from_random_samplings_points_and_finds_the_fai
     n = min(50, len(levels))
     assert (levels[:n] == 0).all() and (np.diff(levels) >= 0).all()  # the levels come in order
     np.testing.assert_array_equal(first.search["b"].to_numpy()[:n], rand.search["b"].to_numpy()[:n])
+
+
+def _staircase(u):
+    # the low set is reached by walking one axis and then another: no single coordinate line from
+    # the start gets below 0.05; the foot of the first line, walked on along the second axis, does
+    return abs(u[0] - 0.7) + abs(u[1] - 0.3) - 0.01
+
+
+def test_lines_walk_on_from_the_foot_of_a_line_along_the_other_axes(monkeypatch):
+    from passwmr.falsify import lines
+
+    def first(respawn):
+        monkeypatch.setattr(lines, "RESPAWN", respawn)
+        start = np.array([[0.2, 0.8], [0.9, 0.9]])
+        values = np.array([_staircase(p) for p in start])
+        return _drive(lines.lines_from(start, values, lambda: iter(())), _staircase, 2000)[0]
+
+    assert first(True) is not None
+    assert first(False) is None
+
+
+def test_lines_start_from_the_lowest_robot_of_each_group_first():
+    from passwmr.falsify.lines import STARTS, _starts
+
+    values = np.arange(3 * STARTS, dtype=float)
+    groups = np.arange(3 * STARTS) % 3  # three groups; the lowest points all of the first three
+    got = _starts(values, groups)
+    assert list(got[:3]) == [0, 1, 2] and len(got) == STARTS
+    assert list(_starts(values, None)) == list(range(STARTS))
+    assert list(_starts(values, np.zeros(3 * STARTS))) == list(range(STARTS))  # one group: the lowest

@@ -23,6 +23,8 @@ HALVINGS = 12  # a bracket is closed at STEP / 2^HALVINGS (about 5e-6 of the sid
 PATIENCE = 3  # first halvings of a bracket that never leave its low end: a slope rising, not a cliff
 WIDTH = 32  # lines advanced per generation
 STARTS = 8  # screened robots whose lines are walked, best first
+RESPAWN = True  # a closed line lower than every start so far starts the lines of the other axes
+DIVERSE = True  # with groups: one start per group first (the lowest of each), then the lowest others
 
 
 @dataclass(eq=False)  # lines are compared by identity (list.remove)
@@ -70,19 +72,28 @@ def line_search(
 
 
 def lines_from(
-    points: np.ndarray, values: np.ndarray, then: Callable[[], Iterator]
+    points: np.ndarray, values: np.ndarray, then: Callable[[], Iterator], groups: np.ndarray | None = None
 ) -> Iterator[tuple[np.ndarray, int, Callable]]:
     """The lines from the STARTS lowest of `points` (objectives `values`, already evaluated), then
-    the generations of `then()`; restarts numbered from 1 as in line_search."""
+    the generations of `then()`; restarts numbered from 1 as in line_search. With `groups` (a label
+    per point, e.g. its subset-simulation ancestor), the starts are first the lowest point of each
+    group, groups in order of their lowest, then the lowest of the rest."""
     dim = points.shape[1]
-    order = np.argsort(values, kind="stable")[:STARTS]
+    order = _starts(np.asarray(values, dtype=float), groups)
     lines = [
         _Line(points[i].copy(), float(values[i]), sign * np.eye(dim)[axis], STEP, rank + 1)
         for rank, i in enumerate(order)
         for axis in range(dim)
         for sign in (1.0, -1.0)
     ]
+    floor = float(np.min(values[order])) if len(order) else np.inf  # the lowest start so far
     while lines:
+        for line in [line for line in lines if line.closed]:
+            if RESPAWN and line.fa < floor:  # walk on from the foot of the cliff along the other axes
+                floor = line.fa
+                axis = int(np.flatnonzero(line.d)[0])
+                lines += [_Line(line.a.copy(), line.fa, sign * np.eye(dim)[k], STEP, line.start)
+                          for k in range(dim) if k != axis for sign in (1.0, -1.0)]  # fmt: skip
         lines = [line for line in lines if not line.closed]
         active = []
         for line in sorted(lines, key=lambda line: line.fa):
@@ -99,3 +110,14 @@ def lines_from(
             line.told(fx)
     for points, restart, tell in then():
         yield points, restart + STARTS + 1, tell
+
+
+def _starts(values: np.ndarray, groups: np.ndarray | None) -> np.ndarray:
+    """The indices of the STARTS start points, lowest first (see lines_from)."""
+    order = np.argsort(values, kind="stable")
+    if groups is None or not DIVERSE:
+        return order[:STARTS]
+    _, first = np.unique(np.asarray(groups)[order], return_index=True)  # each group's lowest
+    heads = order[np.sort(first)][:STARTS]
+    rest = order[~np.isin(order, heads)][: STARTS - len(heads)]
+    return np.concatenate([heads, rest])
