@@ -38,7 +38,7 @@ _EDGE = 1e-12  # u is kept inside (0, 1), where Phi^-1 is finite
 
 
 def subset_simulation(
-    dim: int, rng: np.random.Generator, level: int, then: Callable | None = None, levels: int = LEVELS
+    dim: int, rng: np.random.Generator, level: int, then: Callable | None = None, levels: int | None = None
 ) -> Iterator[tuple[np.ndarray, int, Callable]]:
     """Generations over [0, 1]^dim, as search.cma_es yields them: `level` random points (the
     first level, restart 0), then per level (restart = its number) the chains seeded by the P0
@@ -46,6 +46,7 @@ def subset_simulation(
     samples again. With `then`, after `levels` levels the generations of then(u, objectives, roots)
     of every robot seen, roots the index of each one's ancestor among the first level's points
     (restarts numbered on); without, levels to the end."""
+    levels = LEVELS if levels is None else levels
     u = rng.uniform(0.0, 1.0, (max(level, 2), dim))
     values: list[float] = []
     yield u, 0, values.extend
