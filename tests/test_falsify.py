@@ -241,14 +241,3 @@ def test_lines_walk_on_from_the_foot_of_a_line_along_the_other_axes(monkeypatch)
 
     assert first(True) is not None
     assert first(False) is None
-
-
-def test_lines_start_from_the_lowest_robot_of_each_group_first():
-    from passwmr.falsify.lines import STARTS, _starts
-
-    values = np.arange(3 * STARTS, dtype=float)
-    groups = np.arange(3 * STARTS) % 3  # three groups; the lowest points all of the first three
-    got = _starts(values, groups)
-    assert list(got[:3]) == [0, 1, 2] and len(got) == STARTS
-    assert list(_starts(values, None)) == list(range(STARTS))
-    assert list(_starts(values, np.zeros(3 * STARTS))) == list(range(STARTS))  # one group: the lowest

@@ -24,7 +24,6 @@ PATIENCE = 3  # first halvings of a bracket that never leave its low end: a slop
 WIDTH = 32  # lines advanced per generation
 STARTS = 8  # screened robots whose lines are walked, best first
 RESPAWN = True  # a closed line lower than every start so far starts the lines of the other axes
-DIVERSE = True  # with groups: one start per group first (the lowest of each), then the lowest others
 
 
 @dataclass(eq=False)  # lines are compared by identity (list.remove)
@@ -72,14 +71,15 @@ def line_search(
 
 
 def lines_from(
-    points: np.ndarray, values: np.ndarray, then: Callable[[], Iterator], groups: np.ndarray | None = None
+    points: np.ndarray, values: np.ndarray, then: Callable[[], Iterator]
 ) -> Iterator[tuple[np.ndarray, int, Callable]]:
     """The lines from the STARTS lowest of `points` (objectives `values`, already evaluated), then
-    the generations of `then()`; restarts numbered from 1 as in line_search. With `groups` (a label
-    per point, e.g. its subset-simulation ancestor), the starts are first the lowest point of each
-    group, groups in order of their lowest, then the lowest of the rest."""
+    the generations of `then()`; restarts numbered from 1 as in line_search. A line that closes
+    lower than every start and every line closed before it starts the lines of the other axes from
+    its foot (RESPAWN): a walk along the foot of the cliff, axis by axis."""
     dim = points.shape[1]
-    order = _starts(np.asarray(values, dtype=float), groups)
+    values = np.asarray(values, dtype=float)
+    order = np.argsort(values, kind="stable")[:STARTS]
     lines = [
         _Line(points[i].copy(), float(values[i]), sign * np.eye(dim)[axis], STEP, rank + 1)
         for rank, i in enumerate(order)
@@ -110,14 +110,3 @@ def lines_from(
             line.told(fx)
     for points, restart, tell in then():
         yield points, restart + STARTS + 1, tell
-
-
-def _starts(values: np.ndarray, groups: np.ndarray | None) -> np.ndarray:
-    """The indices of the STARTS start points, lowest first (see lines_from)."""
-    order = np.argsort(values, kind="stable")
-    if groups is None or not DIVERSE:
-        return order[:STARTS]
-    _, first = np.unique(np.asarray(groups)[order], return_index=True)  # each group's lowest
-    heads = order[np.sort(first)][:STARTS]
-    rest = order[~np.isin(order, heads)][: STARTS - len(heads)]
-    return np.concatenate([heads, rest])

@@ -186,8 +186,8 @@ def falsify(
         popsize = integer("popsize", popsize, 2, 10**6)
     if method == "subset":
 
-        def walk(u, f, groups):  # after the levels: lines from the lowest robots seen, then CMA-ES
-            return lines_from(u, f, lambda: cma_es(b.dim, rng, popsize, 0), groups)
+        def walk(u, f):  # after the levels: lines from the lowest robots seen, then CMA-ES
+            return lines_from(u, f, lambda: cma_es(b.dim, rng, popsize, 0))
 
         search = subset_simulation(b.dim, rng, screen, then=walk)
     elif method == "cross-entropy":

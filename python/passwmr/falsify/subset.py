@@ -38,27 +38,24 @@ _EDGE = 1e-12  # u is kept inside (0, 1), where Phi^-1 is finite
 
 
 def subset_simulation(
-    dim: int, rng: np.random.Generator, level: int, then: Callable | None = None, levels: int | None = None
+    dim: int, rng: np.random.Generator, level: int, then: Callable | None = None, levels: int = LEVELS
 ) -> Iterator[tuple[np.ndarray, int, Callable]]:
     """Generations over [0, 1]^dim, as search.cma_es yields them: `level` random points (the
     first level, restart 0), then per level (restart = its number) the chains seeded by the P0
     lowest of the last level's `level` samples, one generation a step, until they hold `level`
-    samples again. With `then`, after `levels` levels the generations of then(u, objectives, roots)
-    of every robot seen, roots the index of each one's ancestor among the first level's points
-    (restarts numbered on); without, levels to the end."""
-    levels = LEVELS if levels is None else levels
+    samples again. With `then`, after `levels` levels the generations of then(u, objectives) of
+    every robot seen (restarts numbered on); without, levels to the end."""
     u = rng.uniform(0.0, 1.0, (max(level, 2), dim))
     values: list[float] = []
     yield u, 0, values.extend
     z, f = ndtri(np.clip(u, _EDGE, 1 - _EDGE)), np.asarray(values, dtype=float)
     n, sigma, number = len(u), SIGMA, 1
-    root = np.arange(n)  # each robot's ancestor among the first level's random points
-    seen_z, seen_f, seen_root = [z], [f], [root]
+    seen_z, seen_f = [z], [f]
     while then is None or number <= levels:
         seeds = max(1, int(P0 * n))
         order = np.argsort(f, kind="stable")[:seeds]
         c = f[order[-1]]  # the level: the seeds' largest objective
-        chain_z, chain_f, chain_root = z[order].copy(), f[order].copy(), root[order]
+        chain_z, chain_f = z[order].copy(), f[order].copy()
         states_z, states_f = [chain_z.copy()], [chain_f.copy()]
         steps = -(-n // seeds) - 1  # each chain's length beyond its seed
         for step in range(steps):
@@ -68,7 +65,6 @@ def subset_simulation(
             fv = np.asarray(values, dtype=float)
             seen_z.append(proposal)
             seen_f.append(fv)
-            seen_root.append(chain_root)
             accept = fv <= c
             chain_z[accept], chain_f[accept] = proposal[accept], fv[accept]
             states_z.append(chain_z.copy())
@@ -76,9 +72,7 @@ def subset_simulation(
             # Robbins-Monro on log sigma towards the target acceptance, sigma in (0, 1)
             sigma = float(np.clip(sigma * np.exp((accept.mean() - ACCEPT) / np.sqrt(step + 1)), 0.01, 0.99))
         z, f = np.vstack(states_z)[:n], np.concatenate(states_f)[:n]
-        root = np.tile(chain_root, len(states_z))[:n]
         number += 1
-    # after `levels` levels: `then` from every robot seen (e.g. lines.lines_from), with its ancestor
-    seen = ndtr(np.vstack(seen_z)), np.concatenate(seen_f), np.concatenate(seen_root)
-    for points, restart, tell in then(*seen):
+    # after `levels` levels: `then` from every robot seen (e.g. lines.lines_from)
+    for points, restart, tell in then(ndtr(np.vstack(seen_z)), np.concatenate(seen_f)):
         yield points, restart + number, tell
