@@ -16,9 +16,9 @@ graphs) and "noise" (the robustness-noise sweep's robots, the same SplitMix64 no
     python benchmarks/throughput.py --size tiny      # tiny sizes, one run each: agreement, no timing claims
     python benchmarks/throughput.py --quick          # the gentle agreement only (CI)
     python benchmarks/throughput.py --json out.json  # also write the results
-    python benchmarks/throughput.py --switching grid # time passwmr on the grid (default: event)
+    python benchmarks/throughput.py --switching event # time passwmr with located switches (default: grid)
 
-passwmr is timed with switching="event" unless --switching grid; the numba
+passwmr is timed with switching="grid" (simulate's default) unless --switching event; the numba
 kernel switches on the grid, so every agreement check runs passwmr on the grid.
 
 Every workload ends with a line `summary: workload=NAME key=value ...` (ns per robot-step: medians).
