@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from plots import quasi_static  # this folder's, as the script runs from it
 
 import passwmr
 from passwmr.falsify import CLAIMS, falsify
@@ -53,11 +54,9 @@ def explain(c: pd.DataFrame) -> pd.DataFrame:
     inputs = {k: c[k].to_numpy() for k in passwmr.COLUMNS if k in c}
     s = passwmr.simulate(inputs, supervisor="rotating", dt=float(c["dt"].iloc[0]),
                          t_end=4 * float(c["t_end"].iloc[0])).summary  # fmt: skip
-    radius = np.hypot(c["x0"] - c["x_d"], c["y0"] - c["y_d"])
-    phi0 = c["k_v"] / 2 * radius**2
-    prediction = np.log(phi0 / c["delta_o"] ** 2) * c["k_v"] / (2 * c["b"] * c["omega_r"] ** 2)
-    out = c.assign(radius=radius.to_numpy(), t_enter=s["t_enter"].to_numpy(), n_stop=s["n_stop"].to_numpy(),
-                   prediction=prediction.to_numpy())  # fmt: skip
+    out = c.assign(radius=np.hypot(c["x0"] - c["x_d"], c["y0"] - c["y_d"]).to_numpy(),
+                   t_enter=s["t_enter"].to_numpy(), n_stop=s["n_stop"].to_numpy())  # fmt: skip
+    out["prediction"] = quasi_static(out)
     out["ratio"] = out["t_enter"] / out["prediction"]
     return out
 
