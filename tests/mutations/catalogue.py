@@ -11,8 +11,8 @@ repository, that
   patched core, so both twins carry the bug).
 
 Only a test failure counts as caught (cargo: a failing test, not a compile error; pytest: exit
-status 1). The test binaries and files most likely to fail run first (each command builds only the
-test binaries it runs) and a stage stops at its first failure, so a caught mutation is cheap; an
+status 1). The tests and files most likely to fail run first (the core's test modules by name, in
+its one test binary) and a stage stops at its first failure, so a caught mutation is cheap; an
 uncaught one runs everything.
 
     python tests/mutations/catalogue.py                 # every mutation, both stages
@@ -118,9 +118,9 @@ MUTATIONS = (
     ),
 )  # fmt: skip
 
-# The test targets most likely to catch a mutation run first (each command builds only what it
-# runs: the whole suite's build is the cost to avoid); then the whole suite.
-CARGO_FIRST = (("--test", "theorem1", "--test", "bound15", "--test", "run_path", "--test", "batch"),
+# The tests most likely to catch a mutation run first (the suite's modules by name; the unit
+# tests build apart), then every test.
+CARGO_FIRST = (("--test", "suite", "--", "theorem1::", "bound15::", "run_path::", "batch::"),
                ("--lib",), ())  # fmt: skip
 PYTEST_FIRST = ["tests/test_theorem1.py", "tests/test_bound15.py", "tests/test_reference_facts.py",
                 "tests/test_presets.py", "tests/test_team.py"]  # fmt: skip
@@ -179,9 +179,10 @@ def cargo_stage(repo: Path, target: Path, log) -> str:
         if "could not compile" in output:
             return "error (build)"
         if code != 0:
-            failed = re.findall(r"to rerun pass `-p passwmr-core (--lib|--test \w+)`", output)
-            names = ", ".join(f.replace("--test ", "").replace("--", "") for f in failed)
-            return "caught by " + (names or "cargo test")  # the first failing binary (fail-fast)
+            # the failing tests' modules (one per fact tested: tests/suite/main.rs), or "lib"
+            failed = re.findall(r"^test (\w+)::\S* \.\.\. FAILED", output, re.M)
+            names = ", ".join(dict.fromkeys(failed))
+            return "caught by " + (names or "cargo test")
     return "MISSED"
 
 

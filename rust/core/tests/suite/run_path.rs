@@ -3,7 +3,7 @@
 //! model functions stepped by hand (rk4_order.rs, energy.rs do that). Proposition 1 on the run
 //! path is proposition1.rs.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

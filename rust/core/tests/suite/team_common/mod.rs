@@ -55,9 +55,7 @@ pub fn teams(rows: &[Row], settings: &Settings, graph: Graph) -> Result<Vec<Team
 }
 
 // The same stream as the single-robot tests'.
-#[path = "../common/mod.rs"]
-mod common;
-pub use common::Stream;
+pub use crate::common::Stream;
 
 /// The rows of team `id` with n robots at random about the origin with random plants; `shared`
 /// overrides team-level columns on every row.

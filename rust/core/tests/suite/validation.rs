@@ -1,6 +1,6 @@
 //! Bad input is refused with the column, the robot index and the value named.
 
-mod common;
+use crate::common;
 
 use passwmr_core::{Error, SupervisorKind};
 

@@ -1,7 +1,7 @@
 //! The energy balance on the run path (docs/semantics.md): kappa + phi_v + k_w/2 (theta -
 //! theta_sigma)^2 plus the dissipation is constant between switches, so its drift is RK4's error.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

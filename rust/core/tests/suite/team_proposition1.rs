@@ -2,7 +2,7 @@
 //! (v, w) -> 0 and p_e -> T_sigma; and the energy identity behind it, dV/dt = -sum (b v^2 + b_w w^2)
 //! for V = kappa_bar + phi_bar_v + phi_bar_w + sum k_w/2 (theta_k - theta_sigma)^2.
 
-mod team_common;
+use crate::team_common;
 
 use std::sync::atomic::AtomicBool;
 

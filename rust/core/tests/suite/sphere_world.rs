@@ -1,7 +1,7 @@
 //! The sphere-world potential: its gradient, its agreement with the quadratic at the goal, the
 //! free space it guards, and the bound (15) declared not applicable.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

@@ -11,7 +11,7 @@
 //! outside L, every switch with its premise, the robot in L at the end with at most one switch
 //! inside it and theta -> theta_1.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 
@@ -59,7 +59,7 @@ fn run(robot: &Robot, settings: &Settings) -> RobotRun {
     settings.record_every = Some(1);
     settings.log_switches = 100_000;
     // the log is recomputed from the trajectory at the switch's step: the grid's switches
-    // (tests/events.rs checks the located ones)
+    // (the events module checks the located ones)
     settings.switching = passwmr_core::Switching::Grid;
     run_robot(robot, &settings, &AtomicBool::new(false)).unwrap()
 }

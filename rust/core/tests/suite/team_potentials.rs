@@ -1,7 +1,7 @@
 //! The team potentials: gradients against central differences, functions of p_e alone, the
 //! constants a_hi and lambda as tight bounds, and T_sigma as the zero set of (16)'s position term.
 
-mod team_common;
+use crate::team_common;
 
 use passwmr_core::team::bounds::velocity_gain;
 use passwmr_core::team::{Graph, Potentials, potentials};

@@ -3,7 +3,7 @@
 //! took, so phi_v decreases strictly over all consecutive switches and at most one switch
 //! happens inside L, on the grid and with located switches alike.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

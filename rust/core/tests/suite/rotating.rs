@@ -3,7 +3,7 @@
 //! still is the switching run itself, the halt lands on theta_1 + 2 pi n with theta following,
 //! and the runs are bit-identical across threads and kernels.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::TAU;
 use std::sync::atomic::AtomicBool;

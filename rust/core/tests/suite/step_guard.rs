@@ -1,7 +1,7 @@
 //! A step outside RK4's stability region for a robot's loop is refused by name
 //! (docs/semantics.md, "The step against RK4's stability region").
 
-mod common;
+use crate::common;
 
 use passwmr_core::{Error, SupervisorKind};
 

@@ -1,7 +1,7 @@
 //! The batch: bit-identical results whatever the thread count, cancellation, and the
 //! measured claims of Theorem 1 on random robots.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

@@ -1,6 +1,6 @@
 //! Proposition 1: with sigma held fixed, (v, w, theta - theta_sigma) -> 0 and (x, y) -> M_sigma.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

@@ -9,7 +9,7 @@
 //! bound needlessly small fails the second. The same for the team bound of docs/team.md in p_e
 //! space.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 

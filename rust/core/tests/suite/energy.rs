@@ -1,7 +1,7 @@
 //! The energy decrease (10): under the decoupled law dV_v/dt = -b v^2 with
 //! V_v = kappa_v + phi_v, whatever d, theta and sigma do.
 
-mod common;
+use crate::common;
 
 use nalgebra::SVector;
 use passwmr_core::SupervisorKind;

@@ -2,7 +2,7 @@
 //! instants are the same bits alone, in any pack and under any kernel, they converge with dt at
 //! RK4's order, and switching on the grid is still the sampled-data supervisor.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

@@ -1,6 +1,6 @@
 //! RK4 is fourth order: halving dt divides the global error by about 16.
 
-mod common;
+use crate::common;
 
 use passwmr_core::SupervisorKind;
 use passwmr_core::control::ClosedLoop;

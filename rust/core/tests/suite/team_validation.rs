@@ -1,7 +1,7 @@
 //! Bad team input is refused, naming the column, the input row, the value, the team and robot;
 //! good input is grouped into teams by id and ordered by chain index.
 
-mod team_common;
+use crate::team_common;
 
 use passwmr_core::SupervisorKind;
 use passwmr_core::team::Graph;

@@ -1,7 +1,7 @@
 //! The robustness options: off means bit-identical to a plain run, lanes stay independent
 //! whatever options their pack mates use, and each option does what it says.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

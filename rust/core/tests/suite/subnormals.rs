@@ -1,7 +1,7 @@
 //! Settling robots reach the subnormal range; runs flush it to zero (docs/semantics.md), the
 //! same way in every kernel, pack width and thread count.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

@@ -1,7 +1,7 @@
 //! The team batch: bit-identical results whatever the thread count, cancellation, divergence as a
 //! status, and the measured claims of Theorem 1 carried to p_e space on random teams.
 
-mod team_common;
+use crate::team_common;
 
 use std::sync::atomic::AtomicBool;
 
