@@ -190,33 +190,58 @@ pub fn run_pack<const L: usize>(
     let x_d = gather(robots, |r| r.potential.x_d);
     let y_d = gather(robots, |r| r.potential.y_d);
     let _flush = flush_subnormals();
-    // The grid's loop is compiled without the event location's code: carrying it (a step's
-    // start, the locate path) cost grid runs 16 % per robot-step (measured against 0.2.0).
-    // The rotating supervisor's reference, which turns within a step, shares the exact instance.
-    let exact = settings.switching == Switching::Event || settings.reference == Reference::Rotating;
+    let within = Within::of(settings);
     match &settings.world {
-        None => run_rule::<L, _>(Quadratic { k_v, x_d, y_d }, exact, robots, settings, cancel),
+        None => run_rule::<L, _>(Quadratic { k_v, x_d, y_d }, within, robots, settings, cancel),
         Some(world) => {
             let potential = SphereWorld::new(world, k_v, x_d, y_d);
-            run_rule::<L, _>(potential, exact, robots, settings, cancel)
+            run_rule::<L, _>(potential, within, robots, settings, cancel)
         }
     }
 }
 
-/// run_pack_in's instance: the grid's (`exact` false) or the one that also handles time within a
-/// step exactly (located switches, the rotating reference).
+/// What a run does inside a step, each with its own instance of the step loop, so that each loop
+/// carries only its own code: carrying the event location's (a step's start, the locate path)
+/// cost grid runs 16 % per robot-step (measured against 0.2.0), and the rotating reference's
+/// (theta_ref at every stage) sat in the located loop's step.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Within {
+    /// Nothing: the grid.
+    Grid,
+    /// Switches and the entry into L_{delta_o^2} located inside the step.
+    Locates,
+    /// The rotating supervisor's theta_ref turning within the step (its halts are exact).
+    Rotates,
+}
+
+impl Within {
+    fn of(settings: &Settings) -> Within {
+        if settings.reference == Reference::Rotating && settings.controller.supervised() {
+            Within::Rotates
+        } else if settings.switching == Switching::Event || settings.reference == Reference::Rotating
+        {
+            // (an unsupervised baseline under the rotating supervisor's name keeps the located
+            // entry into L it always had)
+            Within::Locates
+        } else {
+            Within::Grid
+        }
+    }
+}
+
+/// run_pack_in's instance for `within`.
 #[inline(always)]
 fn run_rule<const L: usize, P: Potential<Lanes<L>>>(
     potential: P,
-    exact: bool,
+    within: Within,
     robots: &[Robot],
     settings: &Settings,
     cancel: &AtomicBool,
 ) -> Option<Vec<RobotRun>> {
-    if exact {
-        run_pack_in::<L, P, true>(potential, robots, settings, cancel)
-    } else {
-        run_pack_in::<L, P, false>(potential, robots, settings, cancel)
+    match within {
+        Within::Grid => run_pack_in::<L, P, false, false>(potential, robots, settings, cancel),
+        Within::Locates => run_pack_in::<L, P, true, false>(potential, robots, settings, cancel),
+        Within::Rotates => run_pack_in::<L, P, false, true>(potential, robots, settings, cancel),
     }
 }
 
@@ -899,7 +924,12 @@ impl<const L: usize> Step<L> {
 }
 
 #[inline(always)]
-fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EXACT: bool>(
+fn run_pack_in<
+    const L: usize,
+    P: Potential<Lanes<L>>,
+    const LOCATES: bool,
+    const ROTATES: bool,
+>(
     potential: P,
     robots: &[Robot],
     settings: &Settings,
@@ -935,8 +965,8 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EXACT: bool>(
         }
     };
     let wheels = Wheels::gather(|i| robot(i).wheels);
-    // the rotating supervisor turns theta_ref instead of switching sigma
-    let rotating = settings.reference == Reference::Rotating && settings.controller.supervised();
+    // the rotating supervisor turns theta_ref instead of switching sigma (its instance: Within)
+    let rotating = ROTATES;
     let supervised = settings.controller.supervised() && !rotating;
     let n_c: [u64; L] = std::array::from_fn(|i| robot(i).n_c);
     let options = Options {
@@ -948,7 +978,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EXACT: bool>(
     // and the rotating supervisor has no switch to locate: its halts are exact (rotating.rs)
     let located: [bool; L] = std::array::from_fn(|i| {
         let r = robot(i);
-        EXACT && n_c[i] == 0 && !r.sensor.is_noisy() && !rotating
+        LOCATES && n_c[i] == 0 && !r.sensor.is_noisy()
     });
     let pack = Pack {
         robots,
@@ -1042,15 +1072,15 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EXACT: bool>(
             return None;
         }
         drive.theta_sigma = step.signal.theta_sigma;
-        // (the grid's theorem/dwell instance is compiled without the rotation: EXACT)
-        let rotation = if EXACT { step.rotation.as_ref() } else { None };
+        // (only the rotating instance is compiled with the rotation)
+        let rotation = if ROTATES { step.rotation.as_ref() } else { None };
         // the spring's reference at t_k, for the balance: theta_sigma, or theta_ref(t_k)
         let (spent, start, (next, lost), spring) = match rotation {
             None => {
                 let (k1, u1, heading) = drive.first_stage(&s);
                 // where a step is split at an event, it is redone from here
                 // (an `if`, not bool::then: a closure here would lose the kernel's target features)
-                let start = if EXACT && pack.events {
+                let start = if LOCATES && pack.events {
                     Some(Start {
                         s,
                         effort,
@@ -1091,7 +1121,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EXACT: bool>(
         let m = pack.measures(&s, &drive.error, step.signal.normal);
         let energy = step.balance.energy(&s, m.kappa_v, m.phi, spring);
         step.drift = step.balance.drift(energy);
-        if let (true, Some(rotation)) = (EXACT, &step.rotation) {
+        if let (true, Some(rotation)) = (ROTATES, &step.rotation) {
             // outside the lane loop below, which stays branch-free; a plain loop, no closure
             for i in 0..L {
                 let inside = m.seen.0.0[i] <= pack.supervisor.level[i];
@@ -1108,7 +1138,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EXACT: bool>(
             let breaks = step.balance.track(i, running & look.finite, look.drift);
             let crossed = look.now_inside != step.claims[i].inside();
             attention |=
-                running & (look.switch | !look.finite | crossed | breaks | (EXACT & look.turning));
+                running & (look.switch | !look.finite | crossed | breaks | (ROTATES & look.turning));
         }
         if attention {
             let mut looks: [Look; L] = std::array::from_fn(|i| pack.look(i, k, &s, &m, &step));
@@ -1136,7 +1166,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const EXACT: bool>(
         // Sampled lanes take a new input at their instants, after the supervisor.
         if options.sampled {
             drive.theta_sigma = step.signal.theta_sigma;
-            if let (true, Some(rotation)) = (EXACT, &step.rotation) {
+            if let (true, Some(rotation)) = (ROTATES, &step.rotation) {
                 // the input held from t_k pulls to theta_ref(t_k)
                 drive.theta_sigma = Lanes::from_fn(|i| rotation.theta_ref(i, k));
             }
