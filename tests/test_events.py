@@ -97,6 +97,25 @@ def test_dwell_supervisor_switches_exactly_tau_d_apart():
     assert np.allclose(k, np.round(k), atol=1e-9, rtol=0)  # on the grid: multiples of dt
 
 
+@pytest.mark.parametrize("supervisor", ["dwell", "theorem"])
+def test_every_located_switch_meets_its_conditions_in_the_state_it_logs(supervisor):
+    # located just inside their bounds and checked again on RK4's state at t* (docs/semantics.md):
+    # located at equality and judged on the dense output, 2 of these dwell switches 1 -> 2 had
+    # phi_v <= delta_o^2 on their own state, i.e. counted as inside L by rounding
+    robots = random_robots(400, 12)
+    kw = dict(dt=2e-3, t_end=10.0, supervisor=supervisor, log_switches=10_000, switching="event")
+    result = passwmr.simulate(robots, **kw)
+    sw, s = result.switches, result.summary
+    i = sw.robot.to_numpy()
+    leaving = sw.sigma.to_numpy() == 2  # the new sigma: 1 -> 2 needs 3) a), phi_v > delta_o^2
+    assert leaving.sum() > 100
+    assert (sw.phi.to_numpy()[leaving] > robots["delta_o"][i[leaving]] ** 2).all()
+    if supervisor == "theorem":  # 1)-2), the premise, on the logged state
+        assert (sw.kappa_v.to_numpy() <= s.kappa_max.to_numpy()[i]).all()
+        assert (sw.dist.to_numpy() <= robots["delta_m"][i]).all() and sw.premise.all()
+        assert len(sw) > 300
+
+
 def test_the_energy_balance_holds_across_split_steps():
     result = passwmr.simulate(
         random_robots(60, 8), dt=1e-3, t_end=10.0, supervisor="theorem", switching="event"

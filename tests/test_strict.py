@@ -67,14 +67,14 @@ def test_strict_switches_match_the_reference(switching):
     np.testing.assert_allclose(core.summary["effort"], ref.summary["effort"], rtol=1e-12)
     margins = [c for c in core.summary if c.startswith("margin_")]
     np.testing.assert_allclose(core.summary[margins], ref.summary[margins], rtol=0, atol=1e-7)  # inf = inf
-    # where 4) never binds (these robots) the switches are Theorem 1's, each within a step of it: a
-    # located instant whose own state misses one of 1)-3) by rounding falls back to t_k
+    # where 4) never binds (these robots) the switches are Theorem 1's to the bit: both rules locate
+    # 1)-3) alike and check them again on the switch's own state
     robots = random_robots(24, 9)
     kw = dict(dt=2e-3, t_end=6.0, switching=switching)
     a = passwmr.simulate(robots, supervisor="strict", **kw).switches
     b = passwmr.simulate(robots, supervisor="theorem", **kw).switches
     assert len(a) == len(b) > 5 and (a.robot.to_numpy() == b.robot.to_numpy()).all()
-    assert np.abs(a.t.to_numpy() - b.t.to_numpy()).max() <= 2e-3
+    np.testing.assert_array_equal(a.t.to_numpy(), b.t.to_numpy())
 
 
 def test_teams_refuse_the_strict_supervisor_by_name():

@@ -97,14 +97,8 @@ def recompute(robots, result, dt, switching):
     np.testing.assert_allclose(at["dist"], dist_old, rtol=1e-9, atol=1e-15)
     np.testing.assert_allclose(at["ratio"], dist_new / np.sqrt(phi), rtol=1e-9)
     premise = (kappa_v <= kappa_max) & (dist_old <= p["delta_m"])
-    if switching == "grid":
-        np.testing.assert_array_equal(at["premise"], premise)
-    else:  # judged on the dense output at t*, where the binding condition sits on its bound: the
-        # logged state is the RK4 state there, within 1e-9 of it (tests/test_events.py)
-        lo = (kappa_v <= kappa_max * (1 - 1e-9)) & (dist_old <= p["delta_m"] * (1 - 1e-9))
-        hi = (kappa_v <= kappa_max * (1 + 1e-9)) & (dist_old <= p["delta_m"] * (1 + 1e-9))
-        assert (~at["premise"] | hi).all() and (at["premise"] | ~lo).all()
-        premise = at["premise"]
+    # judged on the logged state, located switches too (RK4's state at t*, docs/semantics.md)
+    np.testing.assert_array_equal(at["premise"], premise)
     np.testing.assert_allclose(s["kappa_max"], 2 * r["b"] ** 2 * s["c_m"] ** 2 * r["delta_o"] ** 2 / r["m"],
                                rtol=1e-14)  # fmt: skip
 

@@ -287,9 +287,9 @@ def distance_to_m(x, y, theta_s, p):
     return np.abs(g(x, y)) / np.sqrt(dgx**2 + dgy**2)
 
 
-# A located strict switch: 4) at kappa_v + phi_v = (1 - STRICT_BELOW) phi_v(t_last), so that RK4's state at
-# the instant meets the strict inequality despite the dense output's O(dt^4) error (the core's constant)
-STRICT_BELOW = 1e-6
+# A located switch: each condition located just inside its bound, by this fraction of it, so that RK4's
+# state at the instant meets it despite the dense output's O(dt^4) error (the core's LOCATE_INSIDE)
+LOCATE_INSIDE = 1e-6
 
 
 def supervise(dwelt, sigma, x, y, phi, kappa_v, p, rule, phi_last=np.inf):
@@ -612,12 +612,12 @@ class _Batch:
         if j.size == 0:
             return
         t0 = (k - 1) * dt
-        tau, premise = self.onset(j, t0)
+        tau = self.onset(j, t0)
         split = tau < dt  # at tau = dt the switch is the grid's, at the step's end
-        j, tau, premise = j[split], tau[split], premise[split]
-        if self.rule == "strict" and j.size:
-            # the strict rule's guarantees need its conditions on the state the switch takes (RK4's
-            # at the instant, not the dense output's); where rounding misses one, the switch is at t_k
+        j, tau = j[split], tau[split]
+        if j.size:
+            # the switch takes its conditions, and its claims, on the state it switches in (RK4's at
+            # the instant, not the dense output's); where rounding misses one, the switch is at t_k
             x, y, _theta, v, _w = self.first_part(j, tau)
             p_j = self.part(j)
             kappa_seen = self.m_hat[j] * v**2 / 2
@@ -660,8 +660,8 @@ class _Batch:
         return (first, lost1, u1) if lost else first
 
     def onset(self, j, t0):
-        """The instant (from t0) inside the step at which the conditions of robots j came to hold: the
-        latest of their crossings on the step's dense output (docs/semantics.md)."""
+        """The instant (from t0) inside the step at which the conditions of robots j came to hold, each just
+        inside its bound: the latest of their crossings on the step's dense output (docs/semantics.md)."""
         p = self.part(j)
         h = np.full(j.shape, self.dt)
         start, end = tuple(s[j] for s in self.prev), tuple(s[j] for s in self.state)
@@ -672,29 +672,25 @@ class _Batch:
         def at(tau):
             return hermite(start, f0, end, f1, h, tau)
 
+        below, above = 1 - LOCATE_INSIDE, 1 + LOCATE_INSIDE
+
         def c3(tau):  # phi > delta_o^2 (sigma == 1 only)
             x, y, *_ = at(tau)
-            return np.where(self.sigma[j] == 1, p["delta_o"] ** 2 - phi_v(x, y, p), -1.0)
+            return np.where(self.sigma[j] == 1, p["delta_o"] ** 2 * above - phi_v(x, y, p), -1.0)
 
         def c4(tau):  # kappa_v + phi_v < phi_v(t_last)
             x, y, _theta, v, _w = at(tau)
-            return self.m_hat[j] * v**2 / 2 + phi_v(x, y, p) - self.phi_last[j] * (1 - STRICT_BELOW)
+            return self.m_hat[j] * v**2 / 2 + phi_v(x, y, p) - self.phi_last[j] * below
 
         conditions = [c3, lambda tau: (self.due[j] - t0) - tau]  # 3) and the dwell
         if self.rule != "dwell":
             conditions += [
-                lambda tau: self.m_hat[j] * at(tau)[3] ** 2 / 2 - p["kappa_max"],  # 1)
-                lambda tau: distance_to_m(*at(tau)[:2], theta_sigma, p) - p["delta_m"],
+                lambda tau: self.m_hat[j] * at(tau)[3] ** 2 / 2 - p["kappa_max"] * below,  # 1)
+                lambda tau: distance_to_m(*at(tau)[:2], theta_sigma, p) - p["delta_m"] * below,
             ]  # 2)
         if self.rule == "strict":
             conditions.append(c4)
-        tau = np.max([first_true(g, h) for g in conditions], axis=0)
-        # conditions 1) and 2) as they truly held at the instant, on the dense output the supervisor saw
-        x, y, _theta, v, _w = at(tau)
-        premise = (p["m"] * v**2 / 2 <= self.kappa_max_true[j]) & (
-            distance_to_m(x, y, theta_sigma, p) <= p["delta_m"]
-        )
-        return tau, premise
+        return np.max([first_true(g, h) for g in conditions], axis=0)
 
     def enter_within(self, j, t0, s0, f0, s1, f1, h):
         """The level set's crossings of robots j over a piece [t0, t0 + h] of the step: entering at the

@@ -139,7 +139,8 @@ def main() -> None:
         box = path.name.split("-fails")[0].removeprefix("rate-")
         switching = "grid" if box.endswith("-grid") else "event"
         for _, row in pd.read_parquet(path).iterrows():
-            robot = {k: float(row[k]) for k in passwmr.COLUMNS}
+            # a column added after the row was stored (omega_r) takes its default, as in simulate
+            robot = {k: float(row[k]) for k in passwmr.COLUMNS if k in row}
             got = measure(robot, t_end=5.0, switching=switching)
             if got is not None:
                 rows.append({"box": box, "simulation": int(row["simulation"]), **got})

@@ -24,7 +24,7 @@ use crate::rotating::Rotation;
 use crate::sensor::PackSensor;
 use crate::sphere_world::SphereWorld;
 use crate::subnormal::flush_subnormals;
-use crate::supervisor::{Decision, PackSupervisor, Reference, STRICT_BELOW, SupervisorKind};
+use crate::supervisor::{Decision, LOCATE_INSIDE, PackSupervisor, Reference, SupervisorKind};
 
 pub use crate::balance::ENERGY_TOLERANCE;
 pub use crate::status::Status;
@@ -192,7 +192,13 @@ pub fn run_pack<const L: usize>(
     let _flush = flush_subnormals();
     let within = Within::of(settings);
     match &settings.world {
-        None => run_rule::<L, _>(Quadratic { k_v, x_d, y_d }, within, robots, settings, cancel),
+        None => run_rule::<L, _>(
+            Quadratic { k_v, x_d, y_d },
+            within,
+            robots,
+            settings,
+            cancel,
+        ),
         Some(world) => {
             let potential = SphereWorld::new(world, k_v, x_d, y_d);
             run_rule::<L, _>(potential, within, robots, settings, cancel)
@@ -218,7 +224,8 @@ impl Within {
     fn of(settings: &Settings) -> Within {
         if settings.reference == Reference::Rotating && settings.controller.supervised() {
             Within::Rotates
-        } else if settings.switching == Switching::Event || settings.reference == Reference::Rotating
+        } else if settings.switching == Switching::Event
+            || settings.reference == Reference::Rotating
         {
             // (an unsupervised baseline under the rotating supervisor's name keeps the located
             // entry into L it always had)
@@ -675,11 +682,13 @@ impl<const L: usize> Step<L> {
             };
             let phi_at = |z: State| lane_at(|x, y| pack.potential.phi_v(x, y), i, z[X], z[Y]);
             let one = self.signal.sigma[i] == 1;
-            let c1 = |h: f64| robot.estimate.kappa_v(p.at(h)[V]) - sup.kappa_max;
-            let c2 = |h: f64| dist_at(p.at(h)) - sup.delta_m;
+            // each just inside its bound (LOCATE_INSIDE), so that the switch's own state meets it
+            let below = 1.0 - LOCATE_INSIDE;
+            let c1 = |h: f64| robot.estimate.kappa_v(p.at(h)[V]) - sup.kappa_max * below;
+            let c2 = |h: f64| dist_at(p.at(h)) - sup.delta_m * below;
             let c3 = |h: f64| {
                 if one {
-                    sup.level - phi_at(p.at(h))
+                    sup.level * (1.0 + LOCATE_INSIDE) - phi_at(p.at(h))
                 } else {
                     -1.0
                 }
@@ -689,7 +698,7 @@ impl<const L: usize> Step<L> {
             let phi_last = self.signal.phi_last[i];
             let c4 = |h: f64| {
                 let z = p.at(h);
-                robot.estimate.kappa_v(z[V]) + phi_at(z) - phi_last * (1.0 - STRICT_BELOW)
+                robot.estimate.kappa_v(z[V]) + phi_at(z) - phi_last * below
             };
             let onset_at = match pack.supervisor.kind {
                 SupervisorKind::Theorem => onset(&[&c1, &c2, &c3, &dwell], dt),
@@ -699,10 +708,6 @@ impl<const L: usize> Step<L> {
             if onset_at < dt {
                 split[i] = true;
                 tau[i] = onset_at;
-                // conditions 1)-2) as they truly held there, on what the supervisor saw
-                let z = p.at(onset_at);
-                premise_at[i] = (robot.plant.kappa_v(z[V]) <= pack.kappa_max_true[i])
-                    & (dist_at(z) <= sup.delta_m);
             }
         }
         if !split.iter().any(|&x| x) {
@@ -716,28 +721,26 @@ impl<const L: usize> Step<L> {
         let star = State::from_fn(|j, _| Lanes::select(moved, star[j], start.s[j]));
         let f_old = drive.eval_with(&star, star[THETA].sin_cos());
         let m_star = pack.measures(&star, &drive.error, self.signal.normal);
-        if pack.supervisor.kind == SupervisorKind::Strict {
-            // the strict rule's guarantees need its conditions on the state the switch takes
-            // (RK4's at t*, which differs from the dense output's by O(dt^4)); where rounding
-            // misses one, the switch is at t_k, where they held
-            for i in 0..pack.n {
-                if !split[i] {
-                    continue;
-                }
-                let (phi, kappa, dist) =
-                    (m_star.seen.0.0[i], m_star.seen.1.0[i], m_star.seen.2.0[i]);
-                let sigma = self.signal.sigma[i];
-                let again = pack.supervisor.lane(i).decide_dwelt(
-                    true,
-                    sigma,
-                    phi,
-                    kappa,
-                    dist,
-                    self.signal.phi_last[i],
-                );
-                premise_at[i] = pack.premise(i, &m_star, again);
-                split[i] = again.switch;
+        // The switch takes its conditions on the state it switches in (RK4's at t*, which differs
+        // from the dense output's by O(dt^4)), and so do its claims: located just inside their
+        // bounds they hold there; where rounding misses one anyway, the switch is at t_k, where
+        // they held. The premise (1)-2) with the true m) is judged there too.
+        for i in 0..pack.n {
+            if !split[i] {
+                continue;
             }
+            let (phi, kappa, dist) = (m_star.seen.0.0[i], m_star.seen.1.0[i], m_star.seen.2.0[i]);
+            let sigma = self.signal.sigma[i];
+            let again = pack.supervisor.lane(i).decide_dwelt(
+                true,
+                sigma,
+                phi,
+                kappa,
+                dist,
+                self.signal.phi_last[i],
+            );
+            premise_at[i] = pack.premise(i, &m_star, again);
+            split[i] = again.switch;
         }
         let dissipated_star = start.dissipated + lost1;
         for i in (0..pack.n).filter(|&i| split[i]) {
@@ -924,12 +927,7 @@ impl<const L: usize> Step<L> {
 }
 
 #[inline(always)]
-fn run_pack_in<
-    const L: usize,
-    P: Potential<Lanes<L>>,
-    const LOCATES: bool,
-    const ROTATES: bool,
->(
+fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const LOCATES: bool, const ROTATES: bool>(
     potential: P,
     robots: &[Robot],
     settings: &Settings,
@@ -1073,7 +1071,11 @@ fn run_pack_in<
         }
         drive.theta_sigma = step.signal.theta_sigma;
         // (only the rotating instance is compiled with the rotation)
-        let rotation = if ROTATES { step.rotation.as_ref() } else { None };
+        let rotation = if ROTATES {
+            step.rotation.as_ref()
+        } else {
+            None
+        };
         // the spring's reference at t_k, for the balance: theta_sigma, or theta_ref(t_k)
         let (spent, start, (next, lost), spring) = match rotation {
             None => {
@@ -1137,8 +1139,8 @@ fn run_pack_in<
             let running = !step.done[i];
             let breaks = step.balance.track(i, running & look.finite, look.drift);
             let crossed = look.now_inside != step.claims[i].inside();
-            attention |=
-                running & (look.switch | !look.finite | crossed | breaks | (ROTATES & look.turning));
+            attention |= running
+                & (look.switch | !look.finite | crossed | breaks | (ROTATES & look.turning));
         }
         if attention {
             let mut looks: [Look; L] = std::array::from_fn(|i| pack.look(i, k, &s, &m, &step));

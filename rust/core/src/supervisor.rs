@@ -74,12 +74,14 @@ pub fn parse(name: &str) -> Option<(SupervisorKind, Reference)> {
     }
 }
 
-/// Where the strict rule's switch is located inside a step, condition 4) is located at
-/// kappa_v + phi_v = (1 - STRICT_BELOW) phi_v(t_last), not at equality: the dense output on which
-/// instants are located differs from RK4's state there by O(dt^4) (phi_v by up to 1e-8 of
-/// delta_o^2 measured in the falsification boxes), and 4) is strict, so at equality the switch's
-/// own state would miss it about half the time (docs/falsification.md).
-pub const STRICT_BELOW: f64 = 1e-6;
+/// Where a switch is located inside a step, each condition is located just inside its bound, by
+/// this fraction of the bound, not at equality (1) at kappa_v = (1 - LOCATE_INSIDE) kappa_max, 2) at
+/// dist = (1 - LOCATE_INSIDE) delta_m, 3) a) at phi_v = (1 + LOCATE_INSIDE) delta_o^2, 4) at
+/// kappa_v + phi_v = (1 - LOCATE_INSIDE) phi_v(t_last)): the dense output on which instants are
+/// located differs from RK4's state there by O(dt^4) (phi_v by up to 1e-8 of delta_o^2 measured in
+/// the falsification boxes), so at equality the switch's own state would miss a condition about half
+/// the time, and the switch it takes is checked again on that state (docs/semantics.md).
+pub const LOCATE_INSIDE: f64 = 1e-6;
 
 /// The per-robot constants of the switching rule.
 #[derive(Debug, Clone, Copy, PartialEq)]
