@@ -27,6 +27,10 @@ def test_every_named_pair_runs_alike_in_the_core_and_the_reference(controller, s
     core, ref = passwmr.simulate(robots, **kw).summary, reference.simulate(robots, **kw).summary
     np.testing.assert_array_equal(core["n_switch"], ref["n_switch"])
     np.testing.assert_array_equal(core["n_stop"], ref["n_stop"])
+    # on the grid (the default) t_enter is a step's end in both: a name must not make the core locate
+    # it (the baseline under "rotating" did, by up to a step, until session 8)
+    assert core["t_enter"].notna().sum() > 0
+    np.testing.assert_array_equal(core["t_enter"], ref["t_enter"])
     if supervisor == "rotating" and controller == "switching":
         assert core["n_switch"].sum() == 0, "the rotating supervisor turns theta_ref instead"
         assert (core["theta_ref"] != robots["theta1"]).any()

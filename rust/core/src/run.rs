@@ -222,13 +222,11 @@ enum Within {
 
 impl Within {
     fn of(settings: &Settings) -> Within {
+        // (the baseline runs no supervisor, so the rotating one's name does not rotate it; and,
+        // as in the reference, only "event" locates its entry into L)
         if settings.reference == Reference::Rotating && settings.controller.supervised() {
             Within::Rotates
-        } else if settings.switching == Switching::Event
-            || settings.reference == Reference::Rotating
-        {
-            // (an unsupervised baseline under the rotating supervisor's name keeps the located
-            // entry into L it always had)
+        } else if settings.switching == Switching::Event {
             Within::Locates
         } else {
             Within::Grid
@@ -964,8 +962,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const LOCATES: bool, cons
     };
     let wheels = Wheels::gather(|i| robot(i).wheels);
     // the rotating supervisor turns theta_ref instead of switching sigma (its instance: Within)
-    let rotating = ROTATES;
-    let supervised = settings.controller.supervised() && !rotating;
+    let supervised = settings.controller.supervised() && !ROTATES;
     let n_c: [u64; L] = std::array::from_fn(|i| robot(i).n_c);
     let options = Options {
         noisy: robots.iter().any(|r| r.sensor.is_noisy()),
@@ -1040,7 +1037,7 @@ fn run_pack_in<const L: usize, P: Potential<Lanes<L>>, const LOCATES: bool, cons
     if options.noisy {
         pack.measure(&mut drive.error, &[true; L], 0);
     }
-    if rotating {
+    if ROTATES {
         // theta_ref starts at theta_sigma(0), armed where the supervisor sees the start in L
         let seen = pack.measures(&s, &drive.error, step.signal.normal).seen.0;
         let rotation = Rotation::new(

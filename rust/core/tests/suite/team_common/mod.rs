@@ -5,18 +5,11 @@
 use passwmr_core::team::{Graph, TEAM_COLUMNS, Team, teams_from_columns};
 use passwmr_core::{Error, Settings, SupervisorKind};
 
+/// The single-robot tests' settings, on the grid: teams switch on the grid.
 pub fn settings(supervisor: SupervisorKind, dt: f64, t_end: f64) -> Settings {
     Settings {
-        dt,
-        t_end,
-        supervisor,
-        controller: passwmr_core::Controller::Switching,
-        decouple: true,
-        log_switches: 1000,
-        record_every: None,
-        world: None,
-        reference: passwmr_core::supervisor::Reference::Switched,
-        switching: passwmr_core::Switching::Grid, // teams switch on the grid
+        switching: passwmr_core::Switching::Grid,
+        ..crate::common::settings(supervisor, dt, t_end)
     }
 }
 
