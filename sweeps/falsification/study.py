@@ -11,6 +11,7 @@ the default) or, with the suffix "-grid", on the step grid (the sampled-data sup
     python sweeps/falsification/study.py table  BOX [--seeds 10] [--methods M ...]  # -> table-BOX.parquet
     python sweeps/falsification/study.py audit  BOX [--seeds 10]        # -> audit-BOX.parquet
     python sweeps/falsification/study.py dtcheck                        # -> dtcheck.parquet
+    python sweeps/falsification/study.py conditional BOX [--robots 1000] # -> conditional-BOX.parquet
     python sweeps/falsification/study.py report                         # the README's tables, as text
     python sweeps/falsification/study.py figure                         # -> convergence.png, landscape.png
 """
@@ -165,6 +166,50 @@ def dtcheck() -> pd.DataFrame:
     return frame
 
 
+def conditional(box: str, robots: int, claim: str) -> pd.DataFrame:
+    """For every stored counterexample of BOX's sample (rate-BOX-fails.parquet): its parameters held
+    and `robots` starts drawn from the box, then its start held and `robots` parameter sets drawn;
+    the share of each batch that breaks `claim` (a hypothesis-holding, "ok" run). Which of the two
+    does a failure hinge on?"""
+    from passwmr.falsify.box import box as box_of
+    from passwmr.falsify.evaluate import evaluate_columns
+    from passwmr.sweep.spec import POSITION, parse
+
+    b = box_of(parse(spec(box)))
+    fails = pd.read_parquet(HERE / f"rate-{box}-fails.parquet")
+    start = ("x0", "y0", "theta0")
+    rng = np.random.default_rng(7)
+    rows = []
+    for _, fail in fails.iterrows():
+        row = {"box": box, "simulation": int(fail["simulation"])}
+        for held, keys in (("parameters", [k for k in b.spec.params if k in fail]), ("start", start)):
+            cols = b.columns(rng.uniform(0.0, 1.0, (robots, b.dim)), 0)
+            cols = {k: v for k, v in cols.items() if k not in POSITION}
+            cols.update({k: np.full(robots, float(fail[k])) for k in keys})
+            r = evaluate_columns(b, cols, 0, claim)
+            row[f"rate_{held}_held"] = float(r["violated"].mean())
+        rows.append(row)
+        print(row, flush=True)
+    frame = pd.DataFrame(rows).assign(robots=robots)
+    frame.to_parquet(HERE / f"conditional-{box}.parquet")
+    return frame
+
+
+def _conditional_lines() -> list[str]:
+    paths = sorted(HERE.glob("conditional-*.parquet"))
+    if not paths:
+        return []
+    lines = ["", "| box | counterexamples | robots each | parameters held, start drawn: min / median / max |"
+             " start held, parameters drawn: min / median / max |", "|---|---:|---:|---|---|"]  # fmt: skip
+    for path in paths:
+        c = pd.read_parquet(path)
+        p, s = c["rate_parameters_held"], c["rate_start_held"]
+        lines.append(f"| {c['box'].iloc[0]} | {len(c)} | {int(c['robots'].iloc[0]):,} |"
+                     f" {p.min():.3f} / {p.median():.3f} / {p.max():.3f} |"
+                     f" {s.min():.3f} / {s.median():.3f} / {s.max():.3f} |")  # fmt: skip
+    return lines
+
+
 def _dtcheck_lines() -> list[str]:
     path = HERE / "dtcheck.parquet"
     if not path.exists():
@@ -244,6 +289,7 @@ def report() -> str:
                     f" {int(g['counterexamples'].sum())} | {g['least_margin'].min():.3g} |"
                 )
     lines += _dtcheck_lines()
+    lines += _conditional_lines()
     return "\n".join(lines)
 
 
@@ -298,7 +344,7 @@ def figure() -> None:
 
 if __name__ == "__main__":
     p = argparse.ArgumentParser()
-    p.add_argument("what", choices=["sample", "table", "audit", "dtcheck", "report", "figure"])
+    p.add_argument("what", choices=["sample", "table", "audit", "dtcheck", "conditional", "report", "figure"])
     p.add_argument("box", nargs="?")
     p.add_argument("--robots", type=int, default=100_000)
     p.add_argument("--seeds", type=int, default=10)
@@ -314,6 +360,8 @@ if __name__ == "__main__":
         audit(a.box, a.seeds)
     elif a.what == "dtcheck":
         dtcheck()
+    elif a.what == "conditional":
+        conditional(a.box, a.robots, a.claim)
     elif a.what == "report":
         print(report())
     else:
