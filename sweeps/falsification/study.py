@@ -44,12 +44,8 @@ def spec(box: str, supervisor: str = "theorem") -> dict:
     return d
 
 
-def _counted(s: pd.DataFrame) -> pd.Series:
-    return s["hypothesis_ok"] & (s["status"] == "ok")
-
-
 def _fails(s: pd.DataFrame, claim: str) -> pd.Series:
-    return _counted(s) & s[f"fails_{claim}"].fillna(False).astype(bool)
+    return s["counted"] & s[f"fails_{claim}"].fillna(False).astype(bool)
 
 
 def sample(box: str, robots: int, claim: str, supervisors=("theorem", "strict")) -> dict:
@@ -64,7 +60,7 @@ def sample(box: str, robots: int, claim: str, supervisors=("theorem", "strict"))
     cost = json.loads(cost_path.read_text()) if cost_path.exists() else {"box": box, "robots": robots}
     for supervisor, r in runs.items():
         t = r.search
-        c = _counted(t)
+        c = t["counted"]
         settled = c & (t["margin_entered"] >= 0)
         cost[supervisor] = {
             "counted": int(c.sum()), "settled": int(settled.sum()),
@@ -78,7 +74,7 @@ def sample(box: str, robots: int, claim: str, supervisors=("theorem", "strict"))
     if "theorem" not in runs:
         return {"cost": cost}
     s = runs["theorem"].search
-    counted = _counted(s)
+    counted = s["counted"]
     rate = {
         "box": box, "robots": len(s), "counted": int(counted.sum()),
         "status": {k: int(v) for k, v in s["status"].value_counts().items()},
@@ -124,7 +120,7 @@ def audit(box: str, seeds: int) -> pd.DataFrame:
             r = falsify(spec(box, "strict"), claim=claim, budget=AUDIT_BUDGET, seed=seed, method=METHODS[0],
                         all=True, shrink_first=False)  # fmt: skip
             s = r.search
-            least = s[CLAIMS[claim]].where(_counted(s)).min()
+            least = s[CLAIMS[claim]].where(s["counted"]).min()
             rows.append({"box": box, "claim": claim, "seed": seed, "simulations": r.simulations,
                          "counterexamples": len(r.counterexamples), "least_margin": float(least),
                          "seconds": r.seconds})  # fmt: skip

@@ -33,7 +33,7 @@ def run(seeds: int, budget: int) -> pd.DataFrame:
             r = falsify(HERE / "box-fast.toml", claim=CLAIM, budget=budget, seed=seed, method=method,
                         all=True, shrink_first=False)  # fmt: skip
             s = r.search
-            counted = s["hypothesis_ok"] & (s["status"] == "ok")
+            counted = s["counted"]
             least = s[CLAIMS[CLAIM]].where(counted)
             worst = s.loc[least.idxmin()]
             fails.append(r.counterexamples.assign(method=method, seed=seed))

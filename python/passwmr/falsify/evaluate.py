@@ -24,8 +24,9 @@ NOT_OK, NO_HYPOTHESIS, REFUSED = 1.5, 2.0, 4.0
 
 def evaluate(box: Box, u: np.ndarray, first: int, claim: str, *, threads: int | None = None) -> pd.DataFrame:
     """The robots at unit points u, simulation indices first, first + 1, ...: one row each with
-    every input column, the outcome, hypothesis_ok, the margins, `violated` (a counterexample to
-    `claim`: it fails for a hypothesis-holding robot whose run is "ok") and `objective`."""
+    every input column, the outcome, hypothesis_ok, the margins, `counted` (hypothesis-holding and
+    "ok": the robots a claim is judged on), `violated` (a counted robot for which `claim` fails: a
+    counterexample) and `objective`."""
     cols = box.columns(u, first)
     return evaluate_columns(box, {k: v for k, v in cols.items() if k not in POSITION}, first, claim,
                             threads=threads)  # fmt: skip
@@ -99,6 +100,7 @@ def _objective(frame: pd.DataFrame, claim: str) -> pd.DataFrame:
         objective = np.where(status != "ok", NOT_OK, objective)
         objective = np.where(ok, objective, NO_HYPOTHESIS + np.tanh(np.nan_to_num(-slack, nan=1.0).clip(0)))
         objective = np.where(status == "refused", REFUSED, objective)
-    frame["violated"] = ok & (status == "ok") & fails
+    frame["counted"] = ok & (status == "ok")  # the robots a claim is judged on
+    frame["violated"] = frame["counted"] & fails
     frame["objective"] = objective
     return frame

@@ -52,7 +52,7 @@ class Falsification:
 
     def report(self) -> str:
         s = self.search
-        counted = int((s["hypothesis_ok"] & (s["status"] == "ok")).sum())
+        counted = int(s["counted"].sum())
         lines = [
             f"falsify {self.claim} ({self.method}, seed {self.seed}): {self.simulations} robot simulations"
             f" of a budget of {self.budget}, {self.seconds:.1f} s; {counted} of them hypothesis-holding"
@@ -75,7 +75,7 @@ class Falsification:
         else:
             lines.append(
                 f"  no counterexample within the budget; the least margin seen:"
-                f" {np.nanmin(s[CLAIMS[self.claim]].where(s['hypothesis_ok'] & (s['status'] == 'ok'))):.4g}"
+                f" {np.nanmin(s[CLAIMS[self.claim]].where(s['counted'])):.4g}"
             )
         lines.extend(f"  note: {n}" for n in self.notes)
         return "\n".join(lines)
