@@ -34,6 +34,7 @@ TEAM = {"team": [0, 0], "x0": [0.0, 1.0], "y0": 0.0, "theta0": 0.0}
         ({"log_switches": "5"}, "log_switches = '5': expected an integer, got str"),
         ({"record_every": 2.5}, "record_every = 2.5: expected an integer"),
         ({"threads": 2**70}, "threads = 1.181e+21: must be <= 1024"),
+        ({"threads": 10000}, "threads = 10000: must be <= 1024"),
         ({"log_switches": 2**64}, "log_switches = 1.845e+19: must be <= 9223372036854775807"),
         ({"record_every": -(2**70)}, "record_every = -1180591620717411303424: must be >= 1"),
         ({"t_end": 1e17}, "t_end = 1e+17, dt = 0.001: 1e+20 steps per robot, more than the limit of 1e+10"),

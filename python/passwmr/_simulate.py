@@ -182,7 +182,8 @@ def integer(name: str, value, low: int, high: int) -> int:
     if value < low:
         raise InvalidInputError(f"{name} = {value}: must be >= {low}")
     if value > high:
-        raise InvalidInputError(f"{name} = {value:.4g}: must be <= {high}")
+        shown = value if value < 10**15 else f"{value:.4g}"  # a huge one in four digits
+        raise InvalidInputError(f"{name} = {shown}: must be <= {high}")
     return value
 
 
