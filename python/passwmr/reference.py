@@ -615,26 +615,29 @@ class _Batch:
         tau = self.onset(j, t0)
         split = tau < dt  # at tau = dt the switch is the grid's, at the step's end
         j, tau = j[split], tau[split]
-        if j.size:
-            # the switch takes its conditions, and its claims, on the state it switches in (RK4's at
-            # the instant, not the dense output's); where rounding misses one, the switch is at t_k
-            x, y, _theta, v, _w = self.first_part(j, tau)
-            p_j = self.part(j)
-            kappa_seen = self.m_hat[j] * v**2 / 2
-            keep, premise, _ = supervise(True, self.sigma[j], x, y, phi_v(x, y, p_j), kappa_seen, p_j,
-                                         self.rule, self.phi_last[j])  # fmt: skip
-            if self.m_hat_differs:  # conditions 1)-2) as they truly held, with the true m
-                premise = (p_j["m"] * v**2 / 2 <= self.kappa_max_true[j]) & (
-                    distance_to_m(x, y, self.theta_sigma(j=j), p_j) <= p_j["delta_m"]
-                )
-            j, tau, premise = j[keep], tau[keep], premise[keep]
+        if j.size == 0:
+            return
+        # the step up to the instant with the old signal, once: the re-check and the switch use it
+        first, lost1, u1 = self.first_part(j, tau, lost=True)
+        # the switch takes its conditions, and its claims, on the state it switches in (RK4's at the
+        # instant, not the dense output's); where rounding misses one, the switch is at t_k
+        x, y, _theta, v, _w = first
+        p_j = self.part(j)
+        kappa_seen = self.m_hat[j] * v**2 / 2
+        keep, premise, _ = supervise(True, self.sigma[j], x, y, phi_v(x, y, p_j), kappa_seen, p_j,
+                                     self.rule, self.phi_last[j])  # fmt: skip
+        if self.m_hat_differs:  # conditions 1)-2) as they truly held, with the true m
+            premise = (p_j["m"] * v**2 / 2 <= self.kappa_max_true[j]) & (
+                distance_to_m(x, y, self.theta_sigma(j=j), p_j) <= p_j["delta_m"]
+            )
+        j, tau, premise, lost1 = j[keep], tau[keep], premise[keep], lost1[keep]
+        first, u1 = tuple(a[keep] for a in first), tuple(u[keep] for u in u1)
         if j.size == 0:
             return
         self.switching[j] = False
         self.split[j] = True
         old = self.theta_sigma(j=j)
         start = tuple(s[j] for s in self.prev)
-        first, lost1, u1 = self.first_part(j, tau, lost=True)
         lost1, u1 = np.where(tau > 0, lost1, 0.0), tuple(np.where(tau > 0, u, 0.0) for u in u1)
         dissipated = self.prev_dissipated[j] + lost1
         effort = self.prev_effort[j] + (u1[0] * u1[0] + u1[1] * u1[1]) * tau
